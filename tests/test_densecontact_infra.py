@@ -1,0 +1,99 @@
+"""Shared infrastructure: parameter checks, atomic files, histories that survive a kill."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from densecontact import DivergenceError, checks, io
+
+
+def test_range_check_names_parameter_and_interval():
+    with pytest.raises(ValueError, match=r"nu must be in \(-1, 0.5\), got 0.7"):
+        checks.in_range("nu", 0.7, -1.0, 0.5)
+    assert checks.in_range("nu", 0.3, -1.0, 0.5) == 0.3
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, "1", None, True, np.array([1.0, 2.0])])
+def test_scalar_check_rejects_non_finite_and_non_numbers(bad):
+    with pytest.raises(ValueError, match="E must be"):
+        checks.positive("E", bad)
+
+
+def test_positive_and_integer_checks():
+    with pytest.raises(ValueError, match=r"radius must be in \(0, inf\)"):
+        checks.positive("radius", 0.0)
+    assert checks.non_negative("beta", 0.0) == 0.0
+    with pytest.raises(ValueError, match=r"n must be an integer in \[1, inf\]"):
+        checks.integer("n", 0, low=1)
+    with pytest.raises(ValueError, match="law must be one of"):
+        checks.choice("law", "foo", ("hertz", "frenning"))
+
+
+def test_finite_array_shape_and_dtype():
+    array = checks.finite_array("points", [[0, 1, 2]], shape=(-1, 3))
+    assert array.dtype == np.float64 and array.flags.c_contiguous
+    with pytest.raises(ValueError, match=r"points must have shape \(n, 3\)"):
+        checks.finite_array("points", np.zeros((2, 2)), shape=(-1, 3))
+    with pytest.raises(ValueError, match="only finite"):
+        checks.finite_array("points", [[0.0, np.nan, 1.0]])
+
+
+def test_atomic_write_leaves_no_temporary_and_replaces(tmp_path):
+    path = tmp_path / "sub" / "checkpoint.npz"
+    io.atomic_savez(path, x=np.arange(3.0))
+    io.atomic_savez(path, x=np.arange(4.0))
+    assert io.load_npz(path)["x"].tolist() == [0.0, 1.0, 2.0, 3.0]
+    assert sorted(os.listdir(path.parent)) == ["checkpoint.npz"]
+
+
+def test_atomic_write_keeps_old_file_when_writer_fails(tmp_path):
+    path = tmp_path / "state.json"
+    io.atomic_write_json(path, {"a": 1})
+    with pytest.raises(TypeError):
+        io.atomic_write_json(path, {"a": object()})
+    assert io.read_run_json.__name__  # module intact
+    assert path.read_text().strip().startswith("{")
+    assert sorted(os.listdir(tmp_path)) == ["state.json"]
+
+
+def test_history_roundtrip_truncate_and_resume(tmp_path):
+    history = io.History(tmp_path, ["time", "force"])
+    for k in range(5):
+        history.append({"time": 0.1 * k, "force": k**2 + 1 / 3})
+    history.save()
+    data = io.read_history(tmp_path)
+    assert np.array_equal(data["force"], np.array([k**2 + 1 / 3 for k in range(5)]))
+    assert np.array_equal(io.load_npz(tmp_path / "history.npz")["time"], data["time"])
+    resumed = io.History(tmp_path, ["time", "force"], resume=True)
+    assert len(resumed) == 5
+    resumed.truncate(3)
+    assert len(io.read_history(tmp_path)["time"]) == 3
+    with pytest.raises(ValueError, match="cannot resume"):
+        io.History(tmp_path, ["time", "other"], resume=True)
+
+
+def test_history_ignores_a_line_cut_short_by_a_kill(tmp_path):
+    history = io.History(tmp_path, ["a", "b"])
+    history.append({"a": 1.0, "b": 2.0})
+    with open(tmp_path / "history.csv", "a") as handle:
+        handle.write("3.0,")  # a partial line, as a SIGKILL mid-write would leave
+    assert io.read_history(tmp_path)["a"].tolist() == [1.0]
+    with pytest.raises(ValueError, match="missing columns"):
+        history.append({"a": 1.0})
+
+
+def test_run_json_and_pvd(tmp_path):
+    io.write_run_json(tmp_path, "test.kind", {"nu": np.float64(0.3), "shape": np.arange(2)})
+    record = io.read_run_json(tmp_path)
+    assert record["kind"] == "test.kind" and record["parameters"]["nu"] == 0.3
+    assert "numba" in record["environment"]
+    io.write_pvd(tmp_path / "frames.pvd", [(0.0, "frames/f0.vtu"), (1e-3, "frames/f1.vtu")])
+    assert 'file="frames/f1.vtu"' in (tmp_path / "frames.pvd").read_text()
+
+
+def test_divergence_error_message():
+    error = DivergenceError("inverted element 7", step=12, time=1.5e-6)
+    assert str(error) == "run stopped at step 12 (t = 1.5e-06 s): inverted element 7"
+    assert error.step == 12
