@@ -1,10 +1,33 @@
 """Normal contact laws for elastoplastic spheres at high relative density, for DEM engines.
 
 The heart is the R_eq-reduced mechanistic law of Frenning (2015), reconstructed in
-``shared/design/model.md``; the classic independent-contact laws are baselines with the same
-interface. Numba engines use :mod:`dem_contact.engine`.
+``shared/design/model.md``: :class:`FrenningLaw`, its hydrostatic geometry and master curve in
+:mod:`dem_contact.hydrostatic`, the volumetric energies in :mod:`dem_contact.bulk`, and a tabulated
+fast path (:func:`tabulate`). The classic independent-contact laws (:class:`HertzLaw`,
+:class:`ThorntonNingLaw`, :class:`StorakersLaw`, :class:`TruncatedGeometryLaw`) are baselines with
+the same interface. Numba engines use :mod:`dem_contact.engine`.
 """
 
-from .laws import ContactLaw, HertzLaw
+from . import bulk, engine, hydrostatic
+from .baselines import HertzLaw, StorakersLaw, ThorntonNingLaw, TruncatedGeometryLaw
+from .cell import simple_cubic_updates
+from .frenning import FrenningLaw, HydrostaticState, equivalent_radius_from_virial
+from .laws import ContactLaw
+from .tabulated import TabulatedLaw, tabulate
 
-__all__ = ["ContactLaw", "HertzLaw"]
+__all__ = [
+    "ContactLaw",
+    "FrenningLaw",
+    "HertzLaw",
+    "HydrostaticState",
+    "StorakersLaw",
+    "TabulatedLaw",
+    "ThorntonNingLaw",
+    "TruncatedGeometryLaw",
+    "bulk",
+    "engine",
+    "equivalent_radius_from_virial",
+    "hydrostatic",
+    "simple_cubic_updates",
+    "tabulate",
+]

@@ -13,25 +13,64 @@ from the particle centre to a wall plane); ``radius`` is the particle's initial 
 ``history`` is the one per-contact state scalar (the largest overlap so far for laws with
 unloading; pass 0.0 when ``law.has_history`` is false). The force returned is the repulsive
 normal force magnitude (>= 0) and ``stiffness`` is dF/d(overlap) at fixed equivalent radii.
+No overlap (distance >= sum of radii, or >= radius for a wall) always gives zero force.
 
 Engines allocate per-contact history only if ``law.has_history`` and keep per-particle R_eq only
 if ``law.uses_equivalent_radius``; for those, after each force pass, they call
 :func:`equivalent_radius_update` per particle with ``virial`` = sum over the particle's contacts of
 F_c r_c (r_c from :func:`radical_plane_distance`, or the wall distance) and ``dvirial_dreq`` = the
 sum of (dF_c/dR_eq) r_c from the kernels' ``dforce_dreq`` outputs (Eqs. M-35, M-36 of model.md).
+
+Laws that see a contact from both sides (the truncated-geometry and Frenning laws) place the
+contact on the radical plane of the initial radii (M-38) and, for the Frenning laws, average the
+two sides' forces; the stiffness then carries the factors d r_ij / d d = r_ji / d.
+
+Performance notes (numba 0.68, measured by ``validation/bench_dem_contact.py``): an njit-to-njit
+call costs about 30 ns, so only the large exact Frenning kernels are out of line, once per pair;
+and an inlined function that receives two arrays gets reference-counting calls that numba does not
+prune (about 12 ns per call), so the tabulated path hands down the table alone.
 """
 
 import numba
-import numpy as np
 
-from densecontact.numba_options import INLINE_OPTIONS
+from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS
 
-from ._baseline_kernels import hertz
+from . import _frenning_kernels
+from ._baseline_kernels import contact_circle_force, hertz, thornton_ning
+from ._frenning_layout import YIELD_STRESS
+from ._table_kernels import tabulated_side
 
 HERTZ = 0
 """Law id of :class:`dem_contact.HertzLaw`; ``params = [E / (1 - nu**2)]``."""
+THORNTON_NING = 1
+"""Law id of :class:`dem_contact.ThorntonNingLaw`; ``params = [E / (1 - nu**2), p_y]``; has history."""
+STORAKERS = 2
+"""Law id of :class:`dem_contact.StorakersLaw`; ``params = [2 pi alpha c^2 sigma_y]`` (F/(R* delta))."""
+TRUNCATED_GEOMETRY = 3
+"""Law id of :class:`dem_contact.TruncatedGeometryLaw`; ``params = [alpha sigma_y]``."""
+FRENNING_HYDROSTATIC = 4
+"""Law id of :class:`dem_contact.FrenningLaw` (``variant="hydrostatic"``, stateless); ``params`` as in
+:mod:`dem_contact._frenning_layout`."""
+FRENNING_PARTICLE = 5
+"""Law id of :class:`dem_contact.FrenningLaw` (``variant="particle"``, per-particle R_eq);
+``params`` as in :mod:`dem_contact._frenning_layout`."""
+FRENNING_TABULATED = 6
+"""Law id of :class:`dem_contact.TabulatedLaw`; ``params`` of the tabulated Frenning law (not read)
+and ``table`` as in :mod:`dem_contact._table_kernels` (it holds sigma_y); see also
+:func:`tabulated_pair_force`."""
 
-LAW_NAMES = {HERTZ: "hertz"}
+LAW_NAMES = {
+    HERTZ: "hertz",
+    THORNTON_NING: "thornton_ning",
+    STORAKERS: "storakers",
+    TRUNCATED_GEOMETRY: "truncated_geometry",
+    FRENNING_HYDROSTATIC: "frenning",
+    FRENNING_PARTICLE: "frenning_particle",
+    FRENNING_TABULATED: "frenning_tabulated",
+}
+
+_SMALLEST_DISTANCE = 1e-12
+"""Pair distances are floored at this fraction of R_i + R_j (coincident centres stay finite)."""
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -43,6 +82,71 @@ def radical_plane_distance(distance, radius_i, radius_j):
     Eq. (M-38); the contact circle then has the same radius seen from both particles (M-39).
     """
     return (distance * distance + radius_i * radius_i - radius_j * radius_j) / (2.0 * distance)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _exact_side(law_id, params, plane_distance, radius, req):
+    """(F, dF/dr, dF/dR_eq) of one side under an exact Frenning law."""
+    if law_id == FRENNING_PARTICLE:
+        return _frenning_kernels.particle_side(params, plane_distance, radius, req)
+    _, scaled, slope = _frenning_kernels.hydrostatic_state(params, plane_distance / radius)
+    sigma = params[YIELD_STRESS]
+    return sigma * radius * radius * scaled, sigma * radius * slope, 0.0
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j):
+    """(F, dF/d(overlap), dF/dR_eq,i, dF/dR_eq,j) of an exact Frenning pair, out of line.
+
+    It is large, so the engine calls it once per pair (a call costs about as much as a lookup).
+    """
+    if radius_i == radius_j and (law_id != FRENNING_PARTICLE or req_i == req_j):
+        # both sides are the same contact (equal particles): evaluate it once, at the mid-plane
+        force, slope, dreq = _exact_side(law_id, params, 0.5 * d, radius_i, req_i)
+        return force, -0.5 * slope, 0.5 * dreq, 0.5 * dreq
+    r_i = radical_plane_distance(d, radius_i, radius_j)
+    r_j = d - r_i
+    force_i, slope_i, dreq_i = _exact_side(law_id, params, r_i, radius_i, req_i)
+    force_j, slope_j, dreq_j = _exact_side(law_id, params, r_j, radius_j, req_j)
+    stiffness = -0.5 * (slope_i * r_j + slope_j * r_i) / d
+    return 0.5 * (force_i + force_j), stiffness, 0.5 * dreq_i, 0.5 * dreq_j
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _exact_wall(law_id, params, distance, radius, req):
+    """(F, dF/d(overlap), dF/dR_eq) of an exact Frenning wall contact, out of line."""
+    force, slope, dreq = _exact_side(law_id, params, distance, radius, req)
+    return force, -slope, dreq
+
+
+@numba.njit(**INLINE_OPTIONS)
+def tabulated_pair_force(table, distance, radius_i, radius_j):
+    """Pair force and stiffness ``(F, dF/d(overlap))`` of a :class:`dem_contact.TabulatedLaw`.
+
+    What :func:`pair_force` computes for ``FRENNING_TABULATED``, from the table alone (it holds
+    sigma_y); an engine that knows its law is tabulated may call it directly.
+    """
+    overlap = radius_i + radius_j - distance
+    if overlap <= 0.0:
+        return 0.0, 0.0
+    d = max(distance, _SMALLEST_DISTANCE * (radius_i + radius_j))
+    if radius_i == radius_j:
+        force, slope = tabulated_side(table, 0.5 * d, radius_i)
+        return force, -0.5 * slope
+    r_i = radical_plane_distance(d, radius_i, radius_j)
+    r_j = d - r_i
+    force_i, slope_i = tabulated_side(table, r_i, radius_i)
+    force_j, slope_j = tabulated_side(table, r_j, radius_j)
+    return 0.5 * (force_i + force_j), -0.5 * (slope_i * r_j + slope_j * r_i) / d
+
+
+@numba.njit(**INLINE_OPTIONS)
+def tabulated_wall_force(table, distance, radius):
+    """Wall force and stiffness ``(F, dF/d(overlap))`` of a :class:`dem_contact.TabulatedLaw`."""
+    if distance >= radius:
+        return 0.0, 0.0
+    force, slope = tabulated_side(table, distance, radius)
+    return force, -slope
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -61,11 +165,29 @@ def pair_force(law_id, params, table, distance, radius_i, radius_j, req_i, req_j
         The updated per-contact state.
     """
     overlap = radius_i + radius_j - distance
-    if law_id == HERTZ:
+    if overlap <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, history
+    if law_id <= STORAKERS:
         effective_radius = radius_i * radius_j / (radius_i + radius_j)
-        force, stiffness = hertz(0.5 * params[0], effective_radius, overlap)
+        if law_id == HERTZ:
+            force, stiffness = hertz(0.5 * params[0], effective_radius, overlap)
+        elif law_id == THORNTON_NING:
+            force, stiffness, history = thornton_ning(
+                0.5 * params[0], effective_radius, params[1], overlap, history
+            )
+        else:
+            force, stiffness = params[0] * effective_radius * overlap, params[0] * effective_radius
         return force, stiffness, 0.0, 0.0, history
-    return np.nan, np.nan, 0.0, 0.0, history
+    d = max(distance, _SMALLEST_DISTANCE * (radius_i + radius_j))
+    if law_id == TRUNCATED_GEOMETRY:
+        r_i = radical_plane_distance(d, radius_i, radius_j)
+        force, stiffness = contact_circle_force(params[0], r_i, d - r_i, radius_i, d)
+        return force, stiffness, 0.0, 0.0, history
+    if law_id == FRENNING_TABULATED:
+        force, stiffness = tabulated_pair_force(table, d, radius_i, radius_j)
+        return force, stiffness, 0.0, 0.0, history
+    force, stiffness, dreq_i, dreq_j = _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j)
+    return force, stiffness, dreq_i, dreq_j, history
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -75,16 +197,33 @@ def wall_force(law_id, params, table, distance, radius, req, history):
     Returns ``(force, stiffness, dforce_dreq, history)`` with the meaning of :func:`pair_force`.
     """
     overlap = radius - distance
+    if overlap <= 0.0:
+        return 0.0, 0.0, 0.0, history
     if law_id == HERTZ:
         force, stiffness = hertz(params[0], radius, overlap)
-        return force, stiffness, 0.0, history
-    return np.nan, np.nan, 0.0, history
+    elif law_id == THORNTON_NING:
+        force, stiffness, history = thornton_ning(params[0], radius, params[1], overlap, history)
+    elif law_id == STORAKERS:
+        force, stiffness = params[0] * radius * overlap, params[0] * radius
+    elif law_id == TRUNCATED_GEOMETRY:
+        force, stiffness = contact_circle_force(params[0], distance, 1.0, radius, 1.0)
+    elif law_id == FRENNING_TABULATED:
+        force, stiffness = tabulated_wall_force(table, distance, radius)
+    else:
+        force, stiffness, dforce_dreq = _exact_wall(law_id, params, distance, radius, req)
+        return force, stiffness, dforce_dreq, history
+    return force, stiffness, 0.0, history
 
 
 @numba.njit(**INLINE_OPTIONS)
 def equivalent_radius_update(law_id, params, radius, req, virial, dvirial_dreq):
     """New equivalent radius R_eq of one particle from its contact virial (M-35, M-36).
 
-    Laws that do not use R_eq return ``radius`` unchanged.
+    For the per-particle Frenning law: the safeguarded root x of
+    4 pi R_p0^3 J p(J) = S + S' (x - R_eq) with J = (x / R_p0)^3, S = ``virial`` and
+    S' = ``dvirial_dreq`` (see ``_frenning_kernels.equivalent_radius_update``); it stays in
+    [R_p0 / 2^(1/3), R_p0]. Laws that do not use R_eq return ``radius`` unchanged.
     """
+    if law_id == FRENNING_PARTICLE:
+        return _frenning_kernels.equivalent_radius_update(params, radius, req, virial, dvirial_dreq)
     return radius

@@ -3,17 +3,24 @@
 Every law is a small immutable object. Its numpy methods evaluate the law for arrays of overlaps;
 ``law_id``, ``params`` and ``table`` let a numba engine call the same law through
 :mod:`dem_contact.engine` without losing numba's cache.
+
+All laws share one numpy interface, for two equal particles of radius ``law.radius`` or one such
+particle against a rigid wall: ``force(overlap)`` and ``stiffness(overlap)`` of the pair
+(overlap = 2R - d), ``wall_force(wall_distance)`` and ``wall_stiffness(wall_distance)``, and
+``equivalent_radius(wall_distance)`` (R itself for laws without an equivalent radius).
 """
 
 import numpy as np
 
-from densecontact import checks
-
 from . import engine
+from ._arrays import finite as _finite
 
 
 class ContactLaw:
     """Base of all normal contact laws.
+
+    Subclasses set ``radius`` and implement ``_pair(overlap)`` and ``_wall(overlap)``, which
+    return (force, stiffness) arrays for non-negative overlaps.
 
     Attributes
     ----------
@@ -47,6 +54,31 @@ class ContactLaw:
         """Short name of the law, as used on command lines (``"hertz"``, ``"frenning"`` ...)."""
         return engine.LAW_NAMES[self.law_id]
 
+    def force(self, overlap):
+        """Pair force [N] of two equal particles at ``overlap`` = 2R - d [m] (0 for overlap <= 0)."""
+        return self._pair(_clipped("overlap", overlap))[0]
+
+    def stiffness(self, overlap):
+        """Pair tangent stiffness dF/d(overlap) [N/m] at ``overlap`` [m] (0 without contact)."""
+        delta = _clipped("overlap", overlap)
+        return np.where(delta > 0.0, self._pair(delta)[1], 0.0)
+
+    def wall_force(self, wall_distance):
+        """Force [N] of a rigid frictionless wall at ``wall_distance`` [m] from the particle centre."""
+        return self._wall(self._wall_overlap(wall_distance))[0]
+
+    def wall_stiffness(self, wall_distance):
+        """Wall tangent stiffness dF/d(overlap) = -dF/d(wall_distance) [N/m] (0 without contact)."""
+        delta = self._wall_overlap(wall_distance)
+        return np.where(delta > 0.0, self._wall(delta)[1], 0.0)
+
+    def _wall_overlap(self, wall_distance):
+        return np.clip(self.radius - _finite("wall_distance", wall_distance), 0.0, None)
+
+    def equivalent_radius(self, wall_distance):
+        """Equivalent radius R_eq [m] against a wall; laws without one return the radius."""
+        return np.full_like(_finite("wall_distance", wall_distance), self.radius)
+
 
 def _frozen(values):
     array = np.array(values, dtype=np.float64, order="C")
@@ -54,52 +86,23 @@ def _frozen(values):
     return array
 
 
-def _overlaps(name, values):
-    array = np.asarray(values, dtype=np.float64)
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must contain only finite values")
-    return array
+def _clipped(name, overlap):
+    """Overlaps as a float array, negative ones (no contact) set to zero."""
+    return np.clip(_finite(name, overlap), 0.0, None)
 
 
-class HertzLaw(ContactLaw):
-    """Hertz's elastic contact between equal spheres of one material (Eq. B-1).
+class ScaledForceLaw(ContactLaw):
+    """Base of laws whose side force is F = sigma_y R^2 Phi(rho) with rho = r / R (Frenning laws).
 
-    .. math:: F = \\tfrac{4}{3} E^* \\sqrt{R^*}\\, \\delta^{3/2}
-
-    with E* = E/(2(1 - nu^2)) and R* = R/2 for two particles of radius R, E* = E/(1 - nu^2) and
-    R* = R against a rigid wall (Johnson, *Contact Mechanics*, 1985, Sec. 4.2).
-
-    Parameters
-    ----------
-    E : float
-        Young's modulus [Pa], > 0.
-    nu : float
-        Poisson's ratio, in (-1, 0.5).
-    radius : float
-        Particle radius R [m], > 0, used by :meth:`force` and :meth:`wall_force`.
+    Subclasses set ``radius`` and ``yield_stress`` and implement ``_scaled(rho)`` returning the
+    arrays Phi and dPhi/drho. A wall at overlap delta has rho = 1 - delta/R; two equal particles
+    at overlap delta have rho = 1 - delta/(2R) on each side (M-37), hence half the stiffness.
     """
 
-    law_id = engine.HERTZ
+    def _pair(self, overlap):
+        scaled, slope = self._scaled(1.0 - overlap / (2.0 * self.radius))
+        return self.yield_stress * self.radius**2 * scaled, -0.5 * self.yield_stress * self.radius * slope
 
-    def __init__(self, E, nu, radius):
-        self.E = checks.positive("E", E)
-        self.nu = checks.in_range("nu", nu, -1.0, 0.5)
-        self.radius = checks.positive("radius", radius)
-        super().__init__([self.E / (1.0 - self.nu**2)])
-
-    def force(self, overlap):
-        """Pair force [N] for overlaps ``overlap`` = 2R - d [m] of two equal spheres."""
-        delta = np.clip(_overlaps("overlap", overlap), 0.0, None)
-        e_star, r_star = 0.5 * self.params[0], 0.5 * self.radius
-        return (4.0 / 3.0) * e_star * np.sqrt(r_star) * delta**1.5
-
-    def stiffness(self, overlap):
-        """Pair tangent stiffness dF/d(delta) [N/m] at ``overlap`` [m]."""
-        delta = np.clip(_overlaps("overlap", overlap), 0.0, None)
-        e_star, r_star = 0.5 * self.params[0], 0.5 * self.radius
-        return 2.0 * e_star * np.sqrt(r_star * delta)
-
-    def wall_force(self, wall_distance):
-        """Force [N] of a rigid wall at ``wall_distance`` [m] from the particle centre."""
-        delta = np.clip(self.radius - _overlaps("wall_distance", wall_distance), 0.0, None)
-        return (4.0 / 3.0) * self.params[0] * np.sqrt(self.radius) * delta**1.5
+    def _wall(self, overlap):
+        scaled, slope = self._scaled(1.0 - overlap / self.radius)
+        return self.yield_stress * self.radius**2 * scaled, -self.yield_stress * self.radius * slope

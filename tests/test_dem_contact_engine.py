@@ -4,38 +4,165 @@ import numba
 import numpy as np
 import pytest
 
-from dem_contact import HertzLaw, engine
+from dem_contact import (
+    FrenningLaw,
+    HertzLaw,
+    StorakersLaw,
+    ThorntonNingLaw,
+    TruncatedGeometryLaw,
+    engine,
+    tabulate,
+)
+
+E, NU, SIGMA, RADIUS = 10e9, 0.3, 100e6, 0.5e-3
 
 
 @numba.njit(cache=True)
-def _pair_sweep(law_id, params, table, distances, radius):
-    out = np.empty((distances.size, 2))
-    for k in range(distances.size):
-        force, stiffness, _, _, _ = engine.pair_force(
-            law_id, params, table, distances[k], radius, radius, radius, radius, 0.0
+def _pairs(law_id, params, table, distance, radius_i, radius_j, req_i, req_j, history):
+    out = np.empty((distance.size, 5))
+    for k in range(distance.size):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = engine.pair_force(
+            law_id, params, table, distance[k], radius_i[k], radius_j[k], req_i[k], req_j[k], history[k]
         )
-        out[k, 0] = force
-        out[k, 1] = stiffness
     return out
 
 
-def test_hertz_kernel_equals_numpy_law_and_closed_form():
-    law = HertzLaw(E=10e9, nu=0.3, radius=0.5e-3)
-    distances = 2 * law.radius - np.linspace(-1e-5, 2e-5, 31)
-    out = _pair_sweep(law.law_id, law.params, law.table, distances, law.radius)
-    overlap = 2 * law.radius - distances
-    e_star = 10e9 / (2 * (1 - 0.3**2))
-    closed = 4 / 3 * e_star * np.sqrt(law.radius / 2) * np.clip(overlap, 0, None) ** 1.5
-    np.testing.assert_allclose(out[:, 0], closed, rtol=1e-14, atol=0)
-    np.testing.assert_allclose(out[:, 0], law.force(overlap), rtol=1e-14, atol=0)
-    np.testing.assert_allclose(out[:, 1], law.stiffness(overlap), rtol=1e-14, atol=0)
+@numba.njit(cache=True)
+def _walls(law_id, params, table, distance, radius, req, history):
+    out = np.empty((distance.size, 4))
+    for k in range(distance.size):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = engine.wall_force(
+            law_id, params, table, distance[k], radius, req[k], history[k]
+        )
+    return out
 
 
-def test_hertz_stiffness_is_derivative_of_force():
-    law = HertzLaw(E=10e9, nu=0.3, radius=0.5e-3)
-    overlap, h = 1e-5, 1e-10
-    numeric = (law.force(overlap + h) - law.force(overlap - h)) / (2 * h)
-    assert law.stiffness(overlap) == pytest.approx(numeric, rel=1e-7)
+def _constant_pairs(law, distance, radius_i, radius_j, req_i, req_j, history=0.0):
+    """``engine.pair_force`` over ``distance`` with the same radii, R_eq and history for every pair."""
+    full = lambda value: np.full(distance.size, value, dtype=np.float64)  # noqa: E731
+    return _pairs(
+        law.law_id,
+        law.params,
+        law.table,
+        distance,
+        full(radius_i),
+        full(radius_j),
+        full(req_i),
+        full(req_j),
+        full(history),
+    )
+
+
+def _equal_pairs(law, distance, req=RADIUS, history=0.0):
+    return _constant_pairs(law, distance, RADIUS, RADIUS, req, req, history)
+
+
+FRENNING = FrenningLaw(E, NU, SIGMA, RADIUS)
+STATELESS = [
+    HertzLaw(E, NU, RADIUS),
+    ThorntonNingLaw(E, NU, SIGMA, RADIUS),
+    StorakersLaw(SIGMA, RADIUS),
+    TruncatedGeometryLaw(SIGMA, RADIUS),
+    FRENNING,
+    tabulate(FRENNING),
+]
+
+
+@pytest.mark.parametrize("law", STATELESS, ids=[law.name for law in STATELESS])
+def test_kernels_equal_numpy_laws_for_pairs_and_walls(law):
+    overlap = np.linspace(-0.05, 0.6, 261) * RADIUS
+    pair = _equal_pairs(law, 2 * RADIUS - overlap)
+    exact_overlap = 2 * RADIUS - (2 * RADIUS - overlap)
+    np.testing.assert_allclose(pair[:, 0], law.force(exact_overlap), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(pair[:, 1], law.stiffness(exact_overlap), rtol=1e-12, atol=1e-9)
+    wall_distance = RADIUS - overlap
+    wall = _walls(
+        law.law_id,
+        law.params,
+        law.table,
+        wall_distance,
+        RADIUS,
+        np.full(overlap.size, RADIUS),
+        np.zeros(overlap.size),
+    )
+    np.testing.assert_allclose(wall[:, 0], law.wall_force(wall_distance), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(wall[:, 1], law.wall_stiffness(wall_distance), rtol=1e-12, atol=1e-9)
+    assert np.all(pair[overlap <= 0, :4] == 0.0) and np.all(wall[overlap <= 0, :3] == 0.0)
+
+
+def test_hertz_kernel_equals_closed_form():
+    law = HertzLaw(E, NU, RADIUS)
+    overlap = np.linspace(0.0, 2e-5, 21)
+    out = _equal_pairs(law, 2 * RADIUS - overlap)
+    closed = (
+        4 / 3 * E / (2 * (1 - NU**2)) * np.sqrt(RADIUS / 2) * (2 * RADIUS - (2 * RADIUS - overlap)) ** 1.5
+    )
+    np.testing.assert_allclose(out[:, 0], closed, rtol=1e-12, atol=0)
+
+
+def test_thornton_ning_history_through_the_engine():
+    law = ThorntonNingLaw(E, NU, SIGMA, RADIUS)
+    path = np.concatenate([np.linspace(0, 2e-5, 20), np.linspace(2e-5, 0, 20)])
+    history, forces = 0.0, []
+    for overlap in path:
+        force, _, _, _, history = _equal_pairs(law, np.array([2 * RADIUS - overlap]), history=history)[0]
+        forces.append(force)
+    assert history == pytest.approx(2e-5, rel=1e-12)
+    overlaps = 2 * RADIUS - (2 * RADIUS - path)
+    np.testing.assert_allclose(
+        forces, law.force(overlaps, max_overlap=np.maximum.accumulate(overlaps)), rtol=1e-12, atol=1e-12
+    )
+    assert forces[-1] == 0.0 and forces[25] < law.force(overlaps[25])  # unloading is below loading
+
+
+@pytest.mark.parametrize(
+    "law",
+    [TruncatedGeometryLaw(SIGMA, RADIUS), FRENNING, FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")],
+    ids=["truncated_geometry", "frenning", "frenning_particle"],
+)
+def test_unequal_pairs_are_symmetric_and_stiffness_is_minus_force_derivative(law):
+    radius_i, radius_j, req_i, req_j = RADIUS, 0.6 * RADIUS, 0.99 * RADIUS, 0.595 * RADIUS
+    distance = np.linspace(0.9, 1.55, 131) * RADIUS
+    ij = _constant_pairs(law, distance, radius_i, radius_j, req_i, req_j)
+    ji = _constant_pairs(law, distance, radius_j, radius_i, req_j, req_i)
+    np.testing.assert_allclose(ij[:, :2], ji[:, :2], rtol=1e-11)
+    np.testing.assert_allclose(ij[:, 2], ji[:, 3], rtol=1e-11)
+    h = 1e-10 * RADIUS
+    plus = _constant_pairs(law, distance + h, radius_i, radius_j, req_i, req_j)
+    minus = _constant_pairs(law, distance - h, radius_i, radius_j, req_i, req_j)
+    numeric = (minus[:, 0] - plus[:, 0]) / (2 * h)
+    touching = ij[:, 0] > 0
+    agree = np.abs(numeric - ij[:, 1]) <= 1e-4 * np.abs(ij[:, 1]) + 1e-6 * np.max(ij[:, 1])
+    assert agree[touching].mean() > 0.97  # all but points within h of a kink
+
+
+def test_per_particle_pair_reports_the_equivalent_radius_sensitivity():
+    law = FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")
+    distance, req = np.array([1.7 * RADIUS]), 0.99 * RADIUS
+    out = _equal_pairs(law, distance, req=req)
+    h = 1e-10 * RADIUS
+    bumped = _constant_pairs(law, distance, RADIUS, RADIUS, req + h, req)
+    assert out[0, 2] == pytest.approx((bumped[0, 0] - out[0, 0]) / h, rel=1e-4)
+    assert out[0, 2] == pytest.approx(out[0, 3], rel=1e-12) and out[0, 2] > 0
+
+
+@pytest.mark.parametrize(
+    "law", STATELESS + [FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")], ids=lambda law: law.name
+)
+def test_coincident_and_inverted_contacts_stay_finite(law):
+    distance = np.array([0.0, 1e-300, 1e-12, 0.1 * RADIUS])
+    out = _constant_pairs(law, distance, RADIUS, 0.7 * RADIUS, RADIUS, 0.7 * RADIUS)
+    assert np.all(np.isfinite(out)) and np.all(out[:, 0] >= 0)
+    wall = _walls(
+        law.law_id,
+        law.params,
+        law.table,
+        np.array([-RADIUS, 0.0, 0.3 * RADIUS]),
+        RADIUS,
+        np.full(3, RADIUS),
+        np.zeros(3),
+    )
+    assert np.all(np.isfinite(wall)) and np.all(wall[:, 0] > 0)
 
 
 def test_radical_plane_gives_equal_contact_radius_from_both_sides():
@@ -44,6 +171,14 @@ def test_radical_plane_gives_equal_contact_radius_from_both_sides():
     r_j = engine.radical_plane_distance(d, rj, ri)
     assert r_i + r_j == pytest.approx(d, rel=1e-15)
     assert ri**2 - r_i**2 == pytest.approx(rj**2 - r_j**2, rel=1e-13)
+
+
+def test_law_flags_and_names():
+    particle = FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")
+    assert particle.uses_equivalent_radius and not FRENNING.uses_equivalent_radius
+    assert ThorntonNingLaw(E, NU, SIGMA, RADIUS).has_history and not FRENNING.has_history
+    names = {law.name for law in STATELESS} | {particle.name}
+    assert names == set(engine.LAW_NAMES.values())
 
 
 def test_law_objects_are_immutable_and_validate():
@@ -56,3 +191,25 @@ def test_law_objects_are_immutable_and_validate():
         HertzLaw(E=1e9, nu=0.5, radius=1e-3)
     with pytest.raises(ValueError, match="E must be"):
         HertzLaw(E=-1.0, nu=0.3, radius=1e-3)
+
+
+@numba.njit(cache=True)
+def _tabulated_fast(table, distance, radius_i, radius_j):
+    out = np.empty((distance.size, 4))
+    for k in range(distance.size):
+        out[k, 0], out[k, 1] = engine.tabulated_pair_force(table, distance[k], radius_i, radius_j)
+        out[k, 2], out[k, 3] = engine.tabulated_wall_force(table, 0.5 * distance[k], radius_i)
+    return out
+
+
+@pytest.mark.parametrize("radius_j", [RADIUS, 0.7 * RADIUS])
+def test_one_array_tabulated_entries_equal_the_generic_dispatcher(radius_j):
+    law = STATELESS[-1]
+    distance = np.linspace(0.5, 1.05, 221) * (RADIUS + radius_j)
+    n = distance.size
+    fast = _tabulated_fast(law.table, distance, RADIUS, radius_j)
+    full = lambda value: np.full(n, value)  # noqa: E731
+    generic = _constant_pairs(law, distance, RADIUS, radius_j, RADIUS, radius_j)
+    np.testing.assert_array_equal(fast[:, :2], generic[:, :2])
+    wall = _walls(law.law_id, law.params, law.table, 0.5 * distance, RADIUS, full(RADIUS), full(0.0))
+    np.testing.assert_array_equal(fast[:, 2:], wall[:, :2])

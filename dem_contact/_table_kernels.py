@@ -1,0 +1,73 @@
+"""Scalar numba kernel of a tabulated scaled force Phi(rho): graded piecewise cubic Hermite.
+
+Private: built by :func:`dem_contact.tabulate`, evaluated through :mod:`dem_contact.engine`.
+The table is a flat float64 array::
+
+    [n_segments, rho_floor, Phi(rho_floor), dPhi/drho(rho_floor), n_cells, n_cells / t_floor, sigma_y,
+     first segment overlapping each of n_cells equal cells of [0, t_floor],
+     (t_start, t_end, 1/h, n_intervals, node_offset) per segment, in increasing t,
+     (Phi, h dPhi/dt) per node of each segment]
+
+in the coordinate t = sqrt(1 - rho), which resolves the contact onset at rho = 1 (where Phi may
+grow like t^3). Each segment is a uniform grid on which Phi is smooth; segments are shorter where
+Phi varies fast, and the cell index finds a segment in O(1). Below rho_floor the force continues
+linearly, as in the exact law. The table holds sigma_y too, so that a force needs no other array
+(see the performance notes of :mod:`dem_contact.engine`).
+"""
+
+import math
+
+import numba
+import numpy as np
+
+from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS
+
+HEADER = 7
+YIELD_STRESS = 6
+SEGMENT = 5
+T_START, T_END, INVERSE_STEP, N_INTERVALS, NODE_OFFSET = 0, 1, 2, 3, 4
+
+
+@numba.njit(**INLINE_OPTIONS)
+def tabulated_scaled_force(table, rho):
+    """Phi(rho) and dPhi/drho from the table (cubic Hermite in t = sqrt(1 - rho))."""
+    if rho >= 1.0:
+        return 0.0, 0.0
+    if rho <= table[1]:
+        return table[2] + table[3] * (rho - table[1]), table[3]
+    t = math.sqrt(1.0 - rho)
+    n_cells = int(table[4])
+    first = HEADER + n_cells
+    last = first + SEGMENT * (int(table[0]) - 1)
+    segment = first + SEGMENT * int(table[HEADER + min(int(t * table[5]), n_cells - 1)])
+    while segment < last and t > table[segment + T_END]:
+        segment += SEGMENT
+    inverse_step = table[segment + INVERSE_STEP]
+    s = (t - table[segment + T_START]) * inverse_step
+    index = min(max(int(s), 0), int(table[segment + N_INTERVALS]) - 1)
+    s -= index
+    node = int(table[segment + NODE_OFFSET]) + 2 * index
+    value0, slope0, value1, slope1 = table[node], table[node + 1], table[node + 2], table[node + 3]
+    difference = value1 - value0
+    quadratic = 3.0 * difference - 2.0 * slope0 - slope1
+    cubic = slope0 + slope1 - 2.0 * difference
+    value = value0 + s * (slope0 + s * (quadratic + s * cubic))
+    dvalue_ds = slope0 + s * (2.0 * quadratic + 3.0 * s * cubic)
+    return value, -dvalue_ds * inverse_step / (2.0 * t)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def tabulated_side(table, plane_distance, radius):
+    """One contact side from the table: F = sigma_y R^2 Phi(r / R) [N] and dF/dr [N/m]."""
+    scaled, slope = tabulated_scaled_force(table, plane_distance / radius)
+    sigma = table[YIELD_STRESS]
+    return sigma * radius * radius * scaled, sigma * radius * slope
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def tabulated_scaled_forces(table, rho):
+    """Vectorised :func:`tabulated_scaled_force` over the array rho."""
+    scaled, slope = np.empty(rho.size), np.empty(rho.size)
+    for k in range(rho.size):
+        scaled[k], slope[k] = tabulated_scaled_force(table, rho[k])
+    return scaled, slope

@@ -1,0 +1,118 @@
+"""Tabulated fast path: within its stated bound of the exact law, monotone, and the kernel's twin."""
+
+import functools
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from dem_contact import FrenningLaw, HertzLaw, tabulate
+from dem_contact import _table_kernels as layout
+from dem_contact.tabulated import PHI_FLOOR
+
+E, RADIUS = 10e9, 0.5e-3
+OPTIONS = [
+    (),
+    (("hardening", False),),
+    (("pressure", "cavity"),),
+    (("nu", 0.49), ("yield_stress", 200e6)),
+    (("volumetric", "logarithmic"),),
+    (("alpha", 2.0), ("beta", 1.5)),
+]
+IDS = ["A+G", "A", "cavity", "stiff", "logarithmic", "offset"]
+
+
+@functools.lru_cache(maxsize=None)
+def laws(options, rtol=1e-8):
+    arguments = {"E": E, "nu": 0.3, "yield_stress": 100e6, "radius": RADIUS} | dict(options)
+    exact = FrenningLaw(**arguments)
+    return exact, tabulate(exact, rtol)
+
+
+def _bound(exact, table, rho):
+    reference, _ = exact._scaled(rho)
+    tabulated, _ = table.scaled_force(rho)
+    return np.abs(tabulated - reference) / (table.rtol * (np.abs(reference) + PHI_FLOOR))
+
+
+@pytest.mark.parametrize("options", OPTIONS, ids=IDS)
+def test_tabulated_force_is_within_its_stated_bound_everywhere(options):
+    exact, table = laws(options)
+    rho = np.random.default_rng(7).uniform(-0.5, 1.0, 100_000)
+    assert np.max(_bound(exact, table, rho)) <= 1.0
+    assert table.n_nodes < 4000  # a few tens of kB: stays in cache
+
+
+@given(st.sampled_from(OPTIONS), st.floats(0.55, 1.0))
+def test_tabulated_bound_at_arbitrary_points(options, rho):
+    exact, table = laws(options)
+    assert _bound(exact, table, np.array([rho]))[0] <= 1.0
+
+
+def test_looser_tolerance_gives_a_smaller_table_within_its_own_bound():
+    exact, fine = laws(())
+    _, coarse = laws((), 1e-5)
+    assert coarse.n_nodes < fine.n_nodes / 2
+    rho = np.random.default_rng(3).uniform(0.6, 1.0, 50_000)
+    assert np.max(_bound(exact, coarse, rho)) <= 1.0
+
+
+@pytest.mark.parametrize("options", OPTIONS, ids=IDS)
+def test_tabulated_force_is_monotone_and_its_slope_close_to_exact(options):
+    exact, table = laws(options)
+    rho = np.linspace(1.0, -0.5, 300001)
+    force, slope = table.scaled_force(rho)
+    assert np.all(np.diff(force) >= 0.0)
+    _, exact_slope = exact._scaled(rho)
+    assert np.max(np.abs(slope - exact_slope) / (np.abs(exact_slope) + 1.0)) < 1e-4
+
+
+def _numpy_hermite(table, rho):
+    """Independent evaluation of the table layout (documented in _table_kernels)."""
+    n_segments, n_cells = int(table[0]), int(table[4])
+    rows = table[layout.HEADER + n_cells : layout.HEADER + n_cells + layout.SEGMENT * n_segments].reshape(
+        n_segments, 5
+    )
+    t = np.sqrt(1.0 - rho)
+    k = np.clip(np.searchsorted(rows[:, 1], t, side="left"), 0, n_segments - 1)
+    start, inverse_step, n, offset = rows[k, 0], rows[k, 2], rows[k, 3], rows[k, 4]
+    s = (t - start) * inverse_step
+    index = np.clip(np.floor(s), 0, n - 1)
+    s -= index
+    node = (offset + 2 * index).astype(int)
+    v0, m0, v1, m1 = table[node], table[node + 1], table[node + 2], table[node + 3]
+    return (
+        (2 * s**3 - 3 * s**2 + 1) * v0
+        + (s**3 - 2 * s**2 + s) * m0
+        + (3 * s**2 - 2 * s**3) * v1
+        + (s**3 - s**2) * m1
+    )
+
+
+@pytest.mark.parametrize("options", OPTIONS[:3], ids=IDS[:3])
+def test_table_kernel_equals_numpy_twin(options):
+    _, table = laws(options)
+    rho = np.random.default_rng(11).uniform(table.table[1] + 1e-9, 1.0 - 1e-12, 20_000)
+    np.testing.assert_allclose(
+        table.scaled_force(rho)[0], _numpy_hermite(table.table, rho), rtol=1e-13, atol=1e-15
+    )
+
+
+def test_tabulated_law_reproduces_the_exact_laws_interface_and_continuation():
+    exact, table = laws(())
+    wall = np.array([0.95, 0.8, 0.3, -0.2]) * RADIUS
+    np.testing.assert_allclose(table.wall_force(wall), exact.wall_force(wall), rtol=1e-8)
+    np.testing.assert_allclose(table.force(0.2 * RADIUS), exact.force(0.2 * RADIUS), rtol=1e-8)
+    np.testing.assert_array_equal(table.equivalent_radius(wall), exact.equivalent_radius(wall))
+    below_floor = np.array([0.2, -1.0])
+    np.testing.assert_allclose(table.scaled_force(below_floor)[0], exact._scaled(below_floor)[0], rtol=1e-13)
+    assert table.wall_force(1.01 * RADIUS) == 0.0 and table.law_id != exact.law_id
+
+
+def test_tabulate_rejects_bad_input():
+    exact, _ = laws(())
+    with pytest.raises(ValueError, match=r"rtol must be in \[1e-12, 0.01\]"):
+        tabulate(exact, rtol=0.5)
+    with pytest.raises(ValueError, match="law must be a FrenningLaw"):
+        tabulate(HertzLaw(E, 0.3, RADIUS))
