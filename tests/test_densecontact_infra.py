@@ -97,3 +97,13 @@ def test_divergence_error_message():
     error = DivergenceError("inverted element 7", step=12, time=1.5e-6)
     assert str(error) == "run stopped at step 12 (t = 1.5e-06 s): inverted element 7"
     assert error.step == 12
+
+
+def test_numba_cache_is_keyed_by_the_sources_of_all_packages():
+    import numba
+
+    from densecontact import numba_options
+
+    fingerprint = numba_options.source_fingerprint()
+    assert len(fingerprint) == 16
+    assert numba.config.CACHE_DIR.endswith(f"densecontact-{fingerprint}")
