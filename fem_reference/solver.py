@@ -1,0 +1,378 @@
+"""Explicit quasi-static simulation of a meshed particle between three rigid walls.
+
+``Simulation(mesh, material, walls)`` builds the solid (one-point hexahedra, lumped masses), puts
+rollers on the symmetry planes x = 0, y = 0, z = 0 (every node whose coordinate there is exactly
+zero) and drives the rigid frictionless walls x = w_x(t), y = w_y(t), z = w_z(t) along a
+:class:`~fem_reference.walls.WallSchedule` by a kinematic node-to-plane constraint with automatic
+release (fem.md §3). :meth:`Simulation.run` integrates to the end of the schedule and returns a
+:class:`RunResult`; :meth:`Simulation.advance` runs a given number of steps, so a caller can write
+histories and checkpoints between chunks (:meth:`Simulation.save`, :meth:`Simulation.load`).
+
+Time step: Δt = safety · min_e(V_e / A_max,e) / c_d, recomputed from the geometry at the end of
+every chunk. The critical step of the octant mesh is 1.27–1.37 L_e/c_d for n = 3…6 by power
+iteration (validation/study_fem_mesh.py), 1.21 at n = 12 (fem.md §3), so safety ≤ 1 is stable.
+Damping: mass-proportional, c = 2 ξ ω₁, with ξ from the schedule and ω₁ = 2π/T₁ the planning
+estimate of the fundamental frequency (:meth:`Material.fundamental_period`).
+
+Every value a :class:`RunResult` holds is for the meshed body as is (an octant: forces and areas
+are a quarter, volumes an eighth of the full particle's), in SI units.
+"""
+
+import dataclasses
+import math
+
+import numba
+import numpy as np
+
+from densecontact import DivergenceError, checks, io
+from densecontact.progress import progress_bar
+
+from . import _geometry_kernels as geometry
+from . import _solver_kernels as kernels
+from .element import Solid
+from .walls import WallSchedule
+
+# A run whose energies exceed the energy put in by this factor is unstable.
+_ENERGY_GROWTH_LIMIT = 1.5
+# Below this many elements a step is cheaper on one thread than the two parallel regions cost.
+_PARALLEL_MIN_ELEMENTS = 2000
+
+
+@dataclasses.dataclass(frozen=True)
+class Output:
+    """The state at one force evaluation (all values for the meshed body, SI units).
+
+    Attributes
+    ----------
+    step, time, time_step : int, float, float
+        Index of the force evaluation, its time [s] and the step size used after it [s].
+    wall_position, wall_force, symmetry_reaction : ndarray (3,)
+        Wall positions [m]; −Σ internal force over the nodes in contact with each wall [N]
+        (compressive > 0); reaction of the symmetry planes x = 0, y = 0, z = 0 [N] (compressive > 0).
+    contact_nodes : ndarray (3,)
+        Number of nodes in contact with each wall.
+    volume : float
+        Exact volume of the deformed mesh [m³].
+    kinetic_energy : float
+        ½ Σ m v^(n−½)·v^(n+½) [J].
+    elastic_energy, hourglass_energy : float
+        Stored energies Σ V0 W(F, b̄e) and Σ W_hg [J].
+    plastic_dissipation, damping_dissipation : float
+        Σ V0 σy ε̄p and ∫ c m v² dt [J].
+    external_work, internal_work : float
+        Work of the walls on the body, and of the internal forces, accumulated step by step [J].
+    initial_kinetic_energy : float
+        Kinetic energy of the initial velocity field [J].
+    """
+
+    step: int
+    time: float
+    time_step: float
+    wall_position: np.ndarray
+    wall_force: np.ndarray
+    symmetry_reaction: np.ndarray
+    contact_nodes: np.ndarray
+    volume: float
+    kinetic_energy: float
+    elastic_energy: float
+    hourglass_energy: float
+    plastic_dissipation: float
+    damping_dissipation: float
+    external_work: float
+    internal_work: float
+    initial_kinetic_energy: float
+
+    @property
+    def energy_balance_error(self):
+        """[W_ext + E_kin,0 − (E_kin + E_el + E_hg + D_p + D_damp)] / (W_ext + E_kin,0)."""
+        supplied = self.external_work + self.initial_kinetic_energy
+        held = (
+            self.kinetic_energy + self.elastic_energy + self.hourglass_energy
+            + self.plastic_dissipation + self.damping_dissipation
+        )
+        return (supplied - held) / supplied if supplied > 0.0 else 0.0
+
+
+class RunResult:
+    """Outputs of a run stacked into arrays: ``result.wall_force`` is (n_outputs, 3), and so on.
+
+    Every :class:`Output` field is an attribute, plus ``energy_balance_error``.
+    """
+
+    def __init__(self, outputs):
+        if not outputs:
+            raise ValueError("a RunResult needs at least one output")
+        self.outputs = list(outputs)
+        for field in dataclasses.fields(Output):
+            setattr(self, field.name, np.array([getattr(o, field.name) for o in self.outputs]))
+        self.energy_balance_error = np.array([o.energy_balance_error for o in self.outputs])
+
+    def __len__(self):
+        return len(self.outputs)
+
+    @property
+    def final(self):
+        """The last output."""
+        return self.outputs[-1]
+
+
+class Simulation:
+    """A particle mesh, its material and the wall schedule, integrated explicitly.
+
+    Parameters
+    ----------
+    mesh : HexMesh
+        The body; nodes with a coordinate exactly 0 get a roller on that symmetry plane.
+    material : Material
+        Its material.
+    walls : WallSchedule
+        Wall motion. Every wall must start at or beyond the body (no initial penetration).
+    stabilisation : {"gamma", "h"}
+        Hourglass stabilisation vectors: Flanagan–Belytschko γ (default; passes the patch test) or
+        Reese's h (the paper's variant).
+    time_step_safety : float
+        Δt as a fraction of min(V_e/A_max,e)/c_d, in (0, 1].
+    initial_velocity : array_like (n_nodes, 3), optional
+        Initial nodal velocities [m/s] (zero on roller dofs); default at rest.
+
+    Attributes
+    ----------
+    displacement, velocity : ndarray (n_nodes, 3)
+        u^n and v^(n−½) [m, m/s], in place; a caller may read them between chunks.
+    contact : ndarray (n_nodes, 3) of int8
+        1 where a node is held by the wall normal to that axis in the last step (for contact areas).
+    solid : Solid
+        Mesh, material, element data and the plastic state (``solid.state``).
+    walls : WallSchedule
+        May be replaced between chunks (e.g. to stop a wall at first contact); the time runs on.
+    """
+
+    def __init__(
+        self, mesh, material, walls, stabilisation="gamma", time_step_safety=0.85,
+        initial_velocity=None,
+    ):
+        if not isinstance(walls, WallSchedule):
+            raise ValueError(f"walls must be a WallSchedule, got {type(walls).__name__}")
+        self.time_step_safety = checks.in_range(
+            "time_step_safety", time_step_safety, 0.0, 1.0, high_open=False
+        )
+        self.solid = Solid(mesh, material, stabilisation)
+        self.mesh, self.material, self.walls = mesh, material, walls
+        reach = mesh.points.max(axis=0)
+        if np.any(walls.start < reach * (1.0 - 1e-12)):
+            raise ValueError(
+                f"walls.start must be ≥ the body's extent {reach.tolist()} (no initial penetration), "
+                f"got {walls.start.tolist()}"
+            )
+        speed_limit = 0.1 * material.shear_wave_speed
+        if walls.max_speed() > speed_limit:
+            raise ValueError(
+                f"walls move at up to {walls.max_speed():.4g} m/s; must be ≤ 0.1 c_s = "
+                f"{speed_limit:.4g} m/s for a quasi-static run (lengthen the schedule)"
+            )
+        self.masses = self.solid.lumped_masses()
+        self.fixed = (mesh.points == 0.0).astype(np.int8)
+        self.displacement = np.zeros_like(mesh.points)
+        self.velocity = np.zeros_like(mesh.points)
+        if initial_velocity is not None:
+            velocity = checks.finite_array("initial_velocity", initial_velocity, shape=mesh.points.shape)
+            if np.any(velocity[self.fixed == 1] != 0.0):
+                raise ValueError("initial_velocity must be zero on the roller dofs of the symmetry planes")
+            self.velocity[:] = velocity
+        self.initial_kinetic_energy = 0.5 * float(self.masses @ (self.velocity**2).sum(axis=1))
+        self.contact = np.zeros(mesh.points.shape, dtype=np.int8)
+        self.step = 0
+        self.clock = np.zeros(3)  # [time, Δt, Δt of the previous step]
+        self.work = np.zeros(3)  # [W_ext, W_int, damping dissipation]
+        self.totals = np.zeros(kernels.N_TOTALS)
+        self._length = None  # min V/A_max of the last inspection: sets the next chunk's Δt
+        self._energy_floor = 1e-12 * material.shear_modulus * mesh.volume()
+        extent = float(np.ptp(mesh.points, axis=0).max())  # the radius, for an octant
+        self.fundamental_frequency = 2.0 * math.pi / material.fundamental_period(extent)
+
+    @property
+    def time(self):
+        return float(self.clock[0])
+
+    @property
+    def time_step(self):
+        """The step size in use [s] (0 before the first step)."""
+        return float(self.clock[1])
+
+    def stable_time_step(self):
+        """safety · min_e(V_e / A_max,e) / c_d in the current configuration [s]."""
+        return self._time_step(self._inspect()[1])
+
+    def _time_step(self, length):
+        if not length > 0.0:
+            raise DivergenceError("an element has lost its volume", self.step, self.time)
+        return self.time_step_safety * length / self.material.dilatational_wave_speed
+
+    def _inspect(self):
+        """(scaled Jacobians, min V/A_max) of the elements at the current displacement, one pass."""
+        quality = np.empty(self.mesh.n_elements)
+        length = geometry.inspect_elements(self.mesh.points, self.displacement, self.mesh.cells, quality)
+        return quality, length
+
+    def advance(self, n_steps):
+        """Run ``n_steps`` steps (at least 1) and return the :class:`Output` of the last force evaluation.
+
+        Raises
+        ------
+        DivergenceError
+            On an inverted element (det F ≤ 0 in any step, or a corner Jacobian ≤ 0 at the end of
+            the chunk), a non-finite value, or energies growing beyond the work put in.
+        """
+        n_steps = checks.integer("n_steps", n_steps, low=1)
+        if self._length is None:
+            self._length = self._inspect()[1]
+        dt = self._time_step(self._length)
+        self.clock[1] = dt
+        if self.step == 0:
+            self.clock[2] = dt
+        threads = numba.get_num_threads()
+        if self.mesh.n_elements < _PARALLEL_MIN_ELEMENTS:
+            numba.set_num_threads(1)
+        try:
+            status, done = self._advance_kernels(n_steps)
+        finally:
+            numba.set_num_threads(threads)
+        self.step += done
+        if status == kernels.INVERTED:
+            J = np.linalg.det(self.solid.deformation_gradients(self.displacement))
+            worst = int(np.argmin(np.where(np.isfinite(J), J, -np.inf)))
+            raise DivergenceError(
+                f"inverted element {worst} (det F = {J[worst]:.3g})", self.step, self.time
+            )
+        if status == kernels.NON_FINITE:
+            raise DivergenceError("non-finite nodal displacement or velocity", self.step, self.time)
+        quality, self._length = self._inspect()
+        worst = int(np.argmin(quality))
+        if not quality[worst] > 0.0:
+            raise DivergenceError(
+                f"inverted element {worst} (a corner's scaled Jacobian is {quality[worst]:.3g})",
+                self.step, self.time,
+            )
+        output = self._output(dt)
+        self._check_energy(output)
+        return output
+
+    def _advance_kernels(self, n_steps):
+        return kernels.advance(
+            n_steps, self.clock, self.fundamental_frequency,
+            self.displacement, self.velocity, self.contact, self.masses, self.fixed,
+            self.solid.node_offsets, self.solid.node_slots, *self.solid.kernel_arguments(),
+            self.solid.element_forces, self.solid.element_energies,
+            *self.walls.kernel_arrays(),
+            self.totals, self.work,
+        )
+
+    def run(self, output_every=None, callback=None, progress=None):
+        """Integrate to the end of the wall schedule and return the outputs as a :class:`RunResult`.
+
+        Parameters
+        ----------
+        output_every : int, optional
+            Steps between outputs (default: about 100 outputs over the schedule).
+        callback : callable, optional
+            ``callback(output, simulation)`` after every output (histories, checkpoints).
+        progress : bool, optional
+            Show a progress bar (default: :func:`densecontact.progress.progress_enabled`).
+        """
+        end = self.walls.duration
+        if output_every is None:
+            output_every = max(1, int(end / self.stable_time_step() / 100))
+        output_every = checks.integer("output_every", output_every, low=1)
+        outputs = []
+        bar = progress_bar(end, "fem_reference", unit="s", enabled=progress)
+        with bar:
+            while self.time < end * (1.0 - 1e-12):
+                if self._length is None:
+                    self._length = self._inspect()[1]
+                remaining = math.ceil((end - self.time) / self._time_step(self._length))
+                before = self.time
+                output = self.advance(max(1, min(output_every, remaining)))
+                outputs.append(output)
+                bar.update(self.time - before)
+                if callback is not None:
+                    callback(output, self)
+        return RunResult(outputs)
+
+    def state(self):
+        """Every array needed to continue the run bit for bit, as a dict (see :meth:`load_state`)."""
+        return {
+            "displacement": self.displacement.copy(),
+            "velocity": self.velocity.copy(),
+            "contact": self.contact.copy(),
+            "plastic_metric": self.solid.state.plastic_metric.copy(),
+            "plastic_strain": self.solid.state.plastic_strain.copy(),
+            "clock": self.clock.copy(),
+            "work": self.work.copy(),
+            "step": np.array(self.step),
+        }
+
+    def load_state(self, state):
+        """Continue from a :meth:`state` of a simulation of the same mesh, material and walls."""
+        for name, target in (
+            ("displacement", self.displacement), ("velocity", self.velocity),
+            ("contact", self.contact), ("plastic_metric", self.solid.state.plastic_metric),
+            ("plastic_strain", self.solid.state.plastic_strain), ("clock", self.clock),
+            ("work", self.work),
+        ):
+            value = np.asarray(state[name])
+            if value.shape != target.shape:
+                raise ValueError(f"state[{name!r}] must have shape {target.shape}, got {value.shape}")
+            target[:] = value
+        self.step = int(state["step"])
+        self._length = None
+
+    def save(self, path):
+        """Write :meth:`state` to the ``.npz`` file ``path`` atomically."""
+        return io.atomic_savez(path, **self.state())
+
+    def load(self, path):
+        """Continue from a file written by :meth:`save`."""
+        self.load_state(io.load_npz(path))
+
+    def _output(self, dt):
+        """The Output of the last force evaluation (one step before the current displacement)."""
+        time = self.time - self.clock[2]
+        energies = self.solid.element_energies.sum(axis=0)
+        t = self.totals
+        return Output(
+            step=self.step - 1,
+            time=time,
+            time_step=dt,
+            wall_position=self.walls.position(time),
+            wall_force=t[kernels.WALL_FORCE:kernels.WALL_FORCE + 3].copy(),
+            symmetry_reaction=t[kernels.REACTION:kernels.REACTION + 3].copy(),
+            contact_nodes=t[kernels.CONTACTS:kernels.CONTACTS + 3].copy(),
+            volume=float(energies[2]),
+            kinetic_energy=float(t[kernels.KINETIC_CROSS]),
+            elastic_energy=float(energies[0]),
+            hourglass_energy=float(energies[1]),
+            plastic_dissipation=self.solid.plastic_dissipation(),
+            damping_dissipation=self._work_at_last_step(kernels.DAMPING_WORK),
+            external_work=self._work_at_last_step(kernels.EXTERNAL_WORK),
+            internal_work=self._work_at_last_step(kernels.INTERNAL_WORK),
+            initial_kinetic_energy=self.initial_kinetic_energy,
+        )
+
+    def _work_at_last_step(self, which):
+        """A running work sum at t^(N−1): the sums reach t^(N−½), so take off half the last increment."""
+        return float(self.work[which] - 0.5 * self.totals[kernels.LAST_WORK + which])
+
+    def _check_energy(self, output):
+        # kinetic energy and work sums at t^(N−½), the stored energies at t^(N−1)
+        supplied = float(self.work[kernels.EXTERNAL_WORK]) + output.initial_kinetic_energy
+        held = (
+            float(self.totals[kernels.KINETIC_HALF]) + output.elastic_energy
+            + output.hourglass_energy + output.plastic_dissipation
+            + float(self.work[kernels.DAMPING_WORK])
+        )
+        if held > _ENERGY_GROWTH_LIMIT * supplied + self._energy_floor:
+            raise DivergenceError(
+                f"energy blow-up: the body holds {held:.4g} J but only {supplied:.4g} J was put in "
+                f"(time step {self.time_step:.3g} s too large for the mesh?)",
+                self.step, self.time,
+            )
