@@ -1,0 +1,346 @@
+"""The state of a periodic DEM run and its stepping: particles, cell, contacts, law, settings.
+
+A :class:`Simulation` owns the arrays the numba kernels work on (particles in cell-list order,
+re-sorted at every neighbour-list rebuild; ``ids`` maps back to the input order), steps them with
+:meth:`Simulation.advance` at the cell strain rates in :attr:`Simulation.rates`, and measures the
+packing with :meth:`Simulation.measure`. Protocols and output live in :mod:`dem_mini.run`.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+from densecontact import DivergenceError, checks
+
+from . import _measure_kernels, _neighbour_kernels, _step_kernels
+from .neighbours import bin_order, check_cell_size, neighbour_list
+from .packing import Packing
+
+_PARTICLE_ARRAYS = ("s", "u", "acc", "omega", "angular_acc", "radius", "req", "mass", "inertia", "ids")
+_CONTACT_STATE = ("history", "tangential")
+_REFERENCE_OVERLAP = 0.01
+_REFERENCE_CONTACTS = 12
+MAX_BLOCKS = 4
+"""The force pass splits the rows into one block per numba thread (at most this many), each with
+its own force buffer; results are bit-identical for the same number of threads."""
+
+
+class Simulation:
+    """A periodic packing under a contact law, ready to be stepped.
+
+    Parameters
+    ----------
+    packing : Packing
+        Initial positions, radii (the initial radii R_p0) and cell.
+    law : dem_contact.ContactLaw
+        Normal contact law (``law_id``, ``params``, ``table``, ``has_history``,
+        ``uses_equivalent_radius``).
+    particle_density : float
+        Solid density [kg/m^3], > 0.
+    local_damping : float
+        Cundall's local non-viscous damping coefficient, in [0, 1).
+    viscous_damping : float
+        Damping ratio zeta of a normal contact dashpot ``2 zeta sqrt(m_eff k_n)``, >= 0.
+    friction : float
+        Coulomb friction coefficient, >= 0; 0 means frictionless (no rotations, no tangential
+        history are allocated or computed).
+    tangential_ratio : float
+        Tangential over normal tangent stiffness, > 0 (used with friction only).
+    dt : float, optional
+        Fixed time step [s]; refused if above the stability bound. Default: adaptive.
+    dt_safety : float
+        Adaptive dt as a fraction of the Gershgorin stability bound ``sqrt(2 m_i / K_i)``, in (0, 1].
+    skin_fraction : float
+        Verlet skin as a fraction of the mean diameter, in (0, 1].
+    """
+
+    def __init__(self, packing, law, *, particle_density=1000.0, local_damping=0.7,
+                 viscous_damping=0.0, friction=0.0, tangential_ratio=0.8, dt=None,
+                 dt_safety=0.5, skin_fraction=0.1):
+        if not isinstance(packing, Packing):
+            raise ValueError(f"packing must be a dem_mini.Packing, got {type(packing).__name__}")
+        self.law = law
+        self.settings = {
+            "particle_density": checks.positive("particle_density", particle_density),
+            "local_damping": checks.in_range("local_damping", local_damping, 0.0, 1.0, low_open=False),
+            "viscous_damping": checks.non_negative("viscous_damping", viscous_damping),
+            "friction": checks.non_negative("friction", friction),
+            "tangential_ratio": checks.positive("tangential_ratio", tangential_ratio),
+            "dt": None if dt is None else checks.positive("dt", dt),
+            "dt_safety": checks.in_range("dt_safety", dt_safety, 0.0, 1.0, high_open=False),
+            "skin_fraction": checks.in_range("skin_fraction", skin_fraction, 0.0, 1.0, high_open=False),
+        }
+        self.initial_lengths = packing.lengths.copy()
+        self.lengths = packing.lengths.copy()
+        self.rates = np.zeros(3)
+        self.time = 0.0
+        self.step = 0
+        self.rebuilds = 0
+        radius = packing.radii.copy()
+        self.skin = self.settings["skin_fraction"] * 2.0 * float(np.mean(radius))
+        self.list_reach = 2.0 * float(np.max(radius)) + self.skin
+        check_cell_size(self.lengths, self.list_reach)
+        self._init_particles(packing, radius)
+        self._init_time_step()
+
+    # -- set-up ------------------------------------------------------------------------------
+
+    def _init_particles(self, packing, radius):
+        n = packing.n
+        rho = self.settings["particle_density"]
+        frictional = self.frictional
+        self.s = packing.fractional()
+        self.u = np.zeros((n, 3))
+        self.acc = np.zeros((n, 3))
+        self.radius = radius
+        self.mass = rho * 4.0 / 3.0 * np.pi * radius**3
+        self.req = radius.copy() if self.law.uses_equivalent_radius else np.zeros(0)
+        self.ids = np.arange(n, dtype=np.int64)
+        rotational = n if frictional else 0
+        self.omega = np.zeros((rotational, 3))
+        self.angular_acc = np.zeros((rotational, 3))
+        self.inertia = 0.4 * self.mass[:rotational] * radius[:rotational] ** 2
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((rotational, 3))
+        self.start = np.zeros(n + 1, dtype=np.int64)
+        self.neighbours = np.zeros(0, dtype=np.int64)
+        self.history = np.zeros(0)
+        self.tangential = np.zeros((0, 3))
+        self.rebuild()
+
+    def _init_time_step(self):
+        law = self.law
+        r_min = float(np.min(self.radius))
+        # pair tangent stiffness at 1 % overlap of the law's radius, scaled to the smallest particle
+        k_ref = float(law.stiffness(np.array([2.0 * _REFERENCE_OVERLAP * law.radius]))[0]) * r_min / law.radius
+        m_min = float(np.min(self.mass))
+        if not (math.isfinite(k_ref) and k_ref > 0.0):
+            raise ValueError(f"law {law.name!r} gives a non-positive stiffness {k_ref!r} at 1 % overlap")
+        self.dt_max = self.settings["dt_safety"] * math.sqrt(2.0 * m_min / (_REFERENCE_CONTACTS * k_ref))
+        self.dt = 0.0
+        self._call_advance(0, True)  # forces of the initial state, no kick (dt = 0)
+        fixed = self.settings["dt"]
+        bound = math.sqrt(2.0 / self.max_stiffness_over_mass) if self.max_stiffness_over_mass > 0 else math.inf
+        if fixed is None:
+            self.dt = min(self.dt_max, self.settings["dt_safety"] * bound)
+        elif fixed > bound:
+            raise ValueError(f"dt must be <= the stability bound sqrt(2 m_i/K_i) = {bound:.6g} s of "
+                             f"the initial packing, got {fixed!r}")
+        else:
+            self.dt = fixed
+
+    # -- properties --------------------------------------------------------------------------
+
+    @property
+    def n(self):
+        """Number of particles."""
+        return self.radius.shape[0]
+
+    @property
+    def frictional(self):
+        """Whether friction (and so rotation and tangential history) is on."""
+        return self.settings["friction"] > 0.0
+
+    @property
+    def volume(self):
+        """Current cell volume [m^3]."""
+        return float(np.prod(self.lengths))
+
+    @property
+    def solid_volume(self):
+        """Total initial particle volume sum V_p0 [m^3]."""
+        return float(np.sum(4.0 / 3.0 * np.pi * self.radius**3))
+
+    @property
+    def relative_density(self):
+        """Mass-based relative density ``sum V_p0 / V_cell``."""
+        return self.solid_volume / self.volume
+
+    # -- neighbour list ----------------------------------------------------------------------
+
+    def rebuild(self):
+        """Sort particles by cell-list bin, rebuild the neighbour list, carry contact state over."""
+        if np.min(self.lengths) <= 2.0 * self.list_reach:
+            raise DivergenceError(
+                f"cell length {np.min(self.lengths):.6g} m fell below twice the neighbour-list reach "
+                f"{self.list_reach:.6g} m: the run needs more particles per axis", self.step, self.time)
+        order = bin_order(self.s, self.lengths, self.list_reach)
+        for name in _PARTICLE_ARRAYS:
+            array = getattr(self, name)
+            if array.shape[0]:
+                setattr(self, name, np.ascontiguousarray(array[order]))
+        old_start, old_neighbours = self.start, self.neighbours
+        self.start, self.neighbours = neighbour_list(self.s, self.radius, self.lengths, self.skin)
+        m = self.neighbours.shape[0]
+        if self.law.has_history:
+            self.history = self._carry(old_start, old_neighbours, self.history.reshape(-1, 1), order,
+                                       False)[:, 0].copy()
+        if self.frictional:
+            self.tangential = self._carry(old_start, old_neighbours, self.tangential, order, True)
+        self.contact_force = np.zeros(m)
+        self._split_rows()
+        self.s_build = self.s.copy()
+        self.lengths_build = self.lengths.copy()
+        self.rebuilds += 1
+
+    def _split_rows(self):
+        """Row blocks of equal pair counts, one per thread, and their force buffers."""
+        n_blocks = max(1, min(numba.get_num_threads(), MAX_BLOCKS))
+        bounds = np.searchsorted(self.start, np.arange(1, n_blocks) * self.neighbours.shape[0] / n_blocks)
+        self.blocks = np.concatenate([[0], bounds, [self.n]]).astype(np.int64)
+        if getattr(self, "force_parts", np.zeros((0, 0, 3))).shape[0] != n_blocks:
+            n, rotational, n_req = self.n, self.omega.shape[0], self.req.shape[0]
+            self.force_parts = np.zeros((n_blocks, n, 3))
+            self.stiffness_parts = np.zeros((n_blocks, n))
+            self.torque_parts = np.zeros((n_blocks, rotational, 3))
+            self.virial_parts = np.zeros((n_blocks, n_req, 2))
+
+    def _carry(self, old_start, old_neighbours, values, order, odd):
+        return _neighbour_kernels.carry_history(old_start, old_neighbours, np.ascontiguousarray(values),
+                                                self.start, self.neighbours, order, odd)
+
+    # -- stepping ----------------------------------------------------------------------------
+
+    def advance(self, n_steps):
+        """Run ``n_steps`` steps at the current :attr:`rates`; raise ``DivergenceError`` on divergence."""
+        remaining = int(n_steps)
+        pending = False
+        while True:
+            steps, status = self._call_advance(remaining, pending)
+            remaining -= steps
+            if status == _step_kernels.OK:
+                return
+            if status == _step_kernels.REBUILD:
+                self.rebuild()
+                pending = True
+                continue
+            raise DivergenceError(self._describe(status), self.step, self.time)
+
+    def _call_advance(self, n_steps, pending):
+        law, cfg = self.law, self.settings
+        steps, status, dt, elapsed, max_km = _step_kernels.advance(
+            n_steps, pending, law.law_id, law.params, law.table, self.s, self.u, self.acc,
+            self.omega, self.angular_acc, self.radius, self.req, self.mass, self.inertia,
+            self.lengths, self.rates, self.start, self.neighbours, self.blocks, self.history,
+            self.tangential, self.contact_force, cfg["friction"], cfg["tangential_ratio"],
+            cfg["viscous_damping"], cfg["local_damping"], self.force, self.torque, self.force_parts,
+            self.stiffness_parts, self.torque_parts, self.virial_parts, self.s_build,
+            self.lengths_build, self.skin, self.list_reach, self.dt, self.dt_max, cfg["dt_safety"],
+            cfg["dt"] is None)
+        self.step += steps
+        self.time += elapsed
+        self.dt = dt
+        self.max_stiffness_over_mass = max_km
+        return steps, status
+
+    def _describe(self, status):
+        if status == _step_kernels.NON_FINITE:
+            return "non-finite velocities: the contact forces diverged (time step too large for the law?)"
+        if status == _step_kernels.DT_TOO_LARGE:
+            bound = math.sqrt(2.0 / self.max_stiffness_over_mass)
+            return (f"the fixed time step {self.dt:.6g} s exceeds the stability bound "
+                    f"sqrt(2 m_i/K_i) = {bound:.6g} s as the contacts stiffened (use an adaptive dt)")
+        return (f"a particle moved more than half the Verlet skin ({self.skin:.3g} m) in one step: "
+                "velocities blew up")
+
+    # -- state for checkpoints ---------------------------------------------------------------
+
+    def state(self):
+        """Every array and scalar needed to continue the run bit-identically (a dict of arrays)."""
+        names = _PARTICLE_ARRAYS + _CONTACT_STATE + (
+            "start", "neighbours", "blocks", "contact_force", "force", "torque", "s_build",
+            "lengths_build", "lengths", "rates", "initial_lengths")
+        state = {name: getattr(self, name) for name in names}
+        for name in ("time", "step", "dt", "rebuilds", "max_stiffness_over_mass", "dt_max"):
+            state[name] = np.array(getattr(self, name))
+        return state
+
+    def restore(self, state):
+        """Load a :meth:`state` dict (from a checkpoint of a run with the same settings)."""
+        for name, value in state.items():
+            if value.ndim == 0:
+                setattr(self, name, value.item())
+            else:
+                setattr(self, name, np.ascontiguousarray(value))
+        self._split_rows()
+
+    def velocities(self):
+        """Fluctuation velocities [m/s] in the input particle order (a copy)."""
+        return self.u[np.argsort(self.ids)]
+
+    def set_velocities(self, velocities):
+        """Set the fluctuation velocities [m/s], given in the input particle order."""
+        values = checks.finite_array("velocities", velocities, shape=(self.n, 3))
+        self.u[:] = values[self.ids]
+
+    def packing(self):
+        """The current configuration as a :class:`Packing` in the input particle order."""
+        order = np.argsort(self.ids)
+        return Packing(self.s[order] * self.lengths, self.radius[order], self.lengths)
+
+    # -- measurements ------------------------------------------------------------------------
+
+    def measure(self):
+        """Measurements of the current state (see :data:`dem_mini.run.HISTORY_COLUMNS`).
+
+        Also sets :attr:`contact_energy_scale` = sum_c F_c delta_c [J], used to detect a
+        kinetic-energy blow-up.
+        """
+        fabric, lens, force_sum, max_overlap_ratio, energy, contacts = _measure_kernels.contact_sums(
+            self.s, self.radius, self.lengths, self.start, self.neighbours, self.contact_force,
+            self.tangential)
+        self.contact_energy_scale = energy
+        volume = self.volume
+        u = self.u
+        kinetic_tensor = np.einsum("i,ia,ib->ab", self.mass, u, u)
+        stress = (0.5 * (fabric + fabric.T) + kinetic_tensor) / volume
+        pressure = float(np.trace(stress)) / 3.0
+        n_contacts = int(contacts.sum()) // 2
+        rattler = _measure_kernels.rattlers(self.s, self.radius, self.lengths, self.start,
+                                            self.neighbours, contacts.copy(), 4)
+        kept = ~rattler
+        n_kept = int(kept.sum())
+        kinetic = 0.5 * float(np.sum(self.mass * np.sum(u * u, axis=1)))
+        if self.frictional:
+            kinetic += 0.5 * float(np.sum(self.inertia * np.sum(self.omega**2, axis=1)))
+        mean_contact_force = force_sum / n_contacts if n_contacts else 0.0
+        net_force = float(np.mean(np.linalg.norm(self.force, axis=1)))
+        strain = -np.log(self.lengths / self.initial_lengths)
+        row = {
+            "time": self.time,
+            "step": self.step,
+            "dt": self.dt,
+            "relative_density": self.relative_density,
+            "solid_fraction_pair_lens": (self.solid_volume - lens) / volume,
+            "volumetric_strain": float(strain.sum()),
+            "pressure": pressure,
+            "coordination": 2.0 * n_contacts / self.n,
+            "mechanical_coordination": float(contacts[kept].sum()) / n_kept if n_kept else 0.0,
+            "rattler_fraction": 1.0 - n_kept / self.n,
+            "kinetic_energy": kinetic,
+            "unbalanced_force_ratio": net_force / mean_contact_force if n_contacts else math.inf,
+            "inertial_number": self.inertial_number(pressure),
+            "max_overlap_ratio": max_overlap_ratio,
+            "rebuilds": self.rebuilds,
+        }
+        for a, axis in enumerate("xyz"):
+            row[f"strain_{axis}{axis}"] = float(strain[a])
+            row[f"strain_rate_{axis}{axis}"] = float(self.rates[a])
+        for a, b in ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2)):
+            row["stress_" + "xyz"[a] + "xyz"[b]] = float(stress[a, b])
+        if self.req.shape[0]:
+            ratio = self.req / self.radius
+            row["mean_req_ratio"] = float(np.mean(ratio))
+            row["min_req_ratio"] = float(np.min(ratio))
+        return row
+
+    def inertial_number(self, pressure):
+        """``I = max|rate| d_mean sqrt(rho_s / P)`` (0 at rest, inf without pressure)."""
+        rate = float(np.max(np.abs(self.rates)))
+        if rate == 0.0:
+            return 0.0
+        if pressure <= 0.0:
+            return math.inf
+        diameter = 2.0 * float(np.mean(self.radius))
+        return rate * diameter * math.sqrt(self.settings["particle_density"] / pressure)
