@@ -3,7 +3,7 @@
 The heart is the R_eq-reduced mechanistic law of Frenning (2015), reconstructed in
 ``shared/design/model.md``: :class:`FrenningLaw`, its hydrostatic geometry and master curve in
 :mod:`dem_contact.hydrostatic`, the volumetric energies in :mod:`dem_contact.bulk`, and a tabulated
-fast path (:func:`tabulate`). The classic independent-contact laws (:class:`HertzLaw`,
+fast path (:func:`tabulate`; :func:`tabulate_master_curve` for the per-particle variant). The classic independent-contact laws (:class:`HertzLaw`,
 :class:`ThorntonNingLaw`, :class:`StorakersLaw`, :class:`TruncatedGeometryLaw`) are baselines with
 the same interface. Numba engines use :mod:`dem_contact.engine`.
 """
@@ -13,7 +13,7 @@ from .baselines import HertzLaw, StorakersLaw, ThorntonNingLaw, TruncatedGeometr
 from .cell import simple_cubic_updates
 from .frenning import FrenningLaw, HydrostaticState, equivalent_radius_from_virial
 from .laws import ContactLaw
-from .tabulated import TabulatedLaw, tabulate
+from .tabulated import TabulatedLaw, TabulatedParticleLaw, tabulate, tabulate_master_curve
 
 __all__ = [
     "ContactLaw",
@@ -22,6 +22,7 @@ __all__ = [
     "HydrostaticState",
     "StorakersLaw",
     "TabulatedLaw",
+    "TabulatedParticleLaw",
     "ThorntonNingLaw",
     "TruncatedGeometryLaw",
     "bulk",
@@ -30,4 +31,5 @@ __all__ = [
     "hydrostatic",
     "simple_cubic_updates",
     "tabulate",
+    "tabulate_master_curve",
 ]

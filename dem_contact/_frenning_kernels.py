@@ -4,6 +4,11 @@ Private: engines reach them through :mod:`dem_contact.engine`, users through
 :class:`dem_contact.FrenningLaw`. ``params`` is laid out as in :mod:`dem_contact._frenning_layout`;
 rho = r / R_p0 is a contact-plane distance over the particle's initial radius, and the scaled force
 Phi(rho) = F / (sigma_y R_p0^2) depends on the material only (one table for every particle size).
+
+The scalar kernels take ``params`` as the tuple of :func:`parameter_tuple`, not as the array: a
+tuple is a value, which numba passes to an out-of-line kernel without reference counting (an
+array argument costs atomic reference-count updates on every call that numba cannot prune; see
+the performance notes of :mod:`dem_contact.engine`). The vectorised wrappers convert once.
 """
 
 import math
@@ -41,6 +46,17 @@ _LOG_POROSITY_AT_CONTACT = math.log(1.0 - math.pi / 6.0)  # u at r_bar = 1
 _CBRT_FLOOR = FLOOR_VOLUME_RATIO ** (1.0 / 3.0)
 _MAX_ITERATIONS = 100
 _NEWTON_TOLERANCE = 1e-10  # a Newton step this small leaves an error ~ its square: one more evaluation
+
+
+@numba.njit(**INLINE_OPTIONS)
+def parameter_tuple(values, offset):
+    """The N_PARAMS = 16 parameters ``values[offset:offset + 16]`` as a tuple of floats."""
+    k = offset
+    return (
+        values[k], values[k + 1], values[k + 2], values[k + 3], values[k + 4], values[k + 5],
+        values[k + 6], values[k + 7], values[k + 8], values[k + 9], values[k + 10], values[k + 11],
+        values[k + 12], values[k + 13], values[k + 14], values[k + 15],
+    )
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -135,20 +151,28 @@ def particle_side(params, plane_distance, radius, req):
     and the fully dense bulk branch of the plane distance, which takes over where the particle cannot
     fit (so that R_eq -> r / r_bar_sw there, M-33). dF/dr < 0; dF/dR_eq = sigma_y (2 R_eq f - r f').
     """
-    sigma = params[YIELD_STRESS]
     r_bar = plane_distance / req
-    force = 0.0
-    force_slope = 0.0
-    req_slope = 0.0
+    f = 0.0
+    df = 0.0
     if r_bar < 1.0:
         if r_bar > params[SWITCH_RADIUS]:
             f, df = master_curve(params, r_bar, porosity(r_bar))
         else:
             df = params[SWITCH_SLOPE]
             f = params[SWITCH_FORCE] + df * (r_bar - params[SWITCH_RADIUS])
-        force = sigma * req * req * f
-        force_slope = sigma * req * df
-        req_slope = sigma * (2.0 * req * f - plane_distance * df)
+    return side_from_master_curve(params, f, df, plane_distance, radius, req)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def side_from_master_curve(params, f, df, plane_distance, radius, req):
+    """:func:`particle_side` from the master curve value f = f(r / R_eq) and df/dr_bar there.
+
+    Shared by the exact and the tabulated per-particle kernels (the latter looks f up in a table).
+    """
+    sigma = params[YIELD_STRESS]
+    force = sigma * req * req * f
+    force_slope = sigma * req * df
+    req_slope = sigma * (2.0 * req * f - plane_distance * df)
     rho = plane_distance / radius
     if rho < params[SWITCH_RADIUS]:
         bulk, bulk_slope = bulk_scaled_force(params, rho)
@@ -201,9 +225,10 @@ def equivalent_radius_update(params, radius, req, virial, dvirial_dreq):
 def hydrostatic_states(params, rho):
     """Vectorised :func:`hydrostatic_state`: arrays R_eq/R_p0, Phi, dPhi/drho for the array rho."""
     n = rho.size
+    frozen = parameter_tuple(params, 0)
     radius_ratio, scaled, slope = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n):
-        radius_ratio[k], scaled[k], slope[k] = hydrostatic_state(params, rho[k])
+        radius_ratio[k], scaled[k], slope[k] = hydrostatic_state(frozen, rho[k])
     return radius_ratio, scaled, slope
 
 
@@ -211,9 +236,10 @@ def hydrostatic_states(params, rho):
 def bulk_scaled_forces(params, rho):
     """Vectorised :func:`bulk_scaled_force` (for law construction and tests)."""
     n = rho.size
+    frozen = parameter_tuple(params, 0)
     scaled, slope = np.empty(n), np.empty(n)
     for k in range(n):
-        scaled[k], slope[k] = bulk_scaled_force(params, rho[k])
+        scaled[k], slope[k] = bulk_scaled_force(frozen, rho[k])
     return scaled, slope
 
 
@@ -221,8 +247,9 @@ def bulk_scaled_forces(params, rho):
 def equivalent_radius_updates(params, radius, req, virial, dvirial_dreq):
     """Vectorised :func:`equivalent_radius_update` over equal-length arrays."""
     out = np.empty(radius.size)
+    frozen = parameter_tuple(params, 0)
     for k in range(radius.size):
-        out[k] = equivalent_radius_update(params, radius[k], req[k], virial[k], dvirial_dreq[k])
+        out[k] = equivalent_radius_update(frozen, radius[k], req[k], virial[k], dvirial_dreq[k])
     return out
 
 
@@ -230,9 +257,10 @@ def equivalent_radius_updates(params, radius, req, virial, dvirial_dreq):
 def particle_sides(params, plane_distance, radius, req):
     """Vectorised :func:`particle_side` over equal-length arrays."""
     n = plane_distance.size
+    frozen = parameter_tuple(params, 0)
     force, force_slope, req_slope = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n):
-        force[k], force_slope[k], req_slope[k] = particle_side(params, plane_distance[k], radius[k], req[k])
+        force[k], force_slope[k], req_slope[k] = particle_side(frozen, plane_distance[k], radius[k], req[k])
     return force, force_slope, req_slope
 
 
@@ -240,7 +268,8 @@ def particle_sides(params, plane_distance, radius, req):
 def master_curves(params, r_bar, phi):
     """Vectorised master curve f and df/dr_bar (for law construction and tests)."""
     n = r_bar.size
+    frozen = parameter_tuple(params, 0)
     force, slope = np.empty(n), np.empty(n)
     for k in range(n):
-        force[k], slope[k] = master_curve(params, r_bar[k], phi[k])
+        force[k], slope[k] = master_curve(frozen, r_bar[k], phi[k])
     return force, slope

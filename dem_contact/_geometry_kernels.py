@@ -32,28 +32,54 @@ def radius_from_porosity(phi):
     return R_BAR_FULL_DENSITY / np.cbrt(1.0 - phi)
 
 
+_FOLD_STRAIN = 0.18903973392354664
+"""e_f: the real root of (M-7)'s discriminant beyond impingement, where the stage-1 branch folds."""
+_FOLD_MAP = (2.0 / (0.4347869983377454 - 0.06815541755400689),
+             -(0.4347869983377454 + 0.06815541755400689) / (0.4347869983377454 - 0.06815541755400689))
+"""x = a w + b maps w = sqrt(e_f - e) from [sqrt(e_f - e_1), sqrt(e_f)] onto [-1, 1]."""
+_FOLD_GUESS = (0.0007184276823311442, -0.0023985787792819477, 0.006268049463551539,
+               -0.020046770275497016, 0.06357422371774882, -0.18891803196320198,
+               0.5217852882140213, -1.2950199115912153, 2.414037945547073)
+"""Coefficients (highest degree first) of the degree-8 interpolant of y / e^2 in x at the
+Chebyshev nodes, from a 50-digit solution of (M-7)."""
+
+
+@numba.njit(**INLINE_OPTIONS)
+def truncated_radius_guess(strain):
+    """The initial guess e^2 g(sqrt(e_f - e)) of :func:`truncated_radius_excess` (rel. error < 4.3e-7)."""
+    x = _FOLD_MAP[0] * math.sqrt(_FOLD_STRAIN - strain) + _FOLD_MAP[1]
+    g = 0.0
+    for coefficient in _FOLD_GUESS:
+        g = g * x + coefficient
+    return strain * strain * g
+
+
 @numba.njit(**INLINE_OPTIONS)
 def truncated_radius_excess(strain):
     """y = R_bar - 1 of the truncated sphere at r_bar = 1 - strain (stage 1, M-7).
 
-    Newton's method on (M-7) rewritten in y and the strain e = 1 - r_bar,
+    The root of (M-7) rewritten in y and the strain e = 1 - r_bar,
 
-        y^3 + (3/4 + 9e/4) y^2 - (3/2 - 9e/2) y + 9e^2/4 - 3e^3/4 = 0,
+        F(y) = y^3 + (3/4 + 9e/4) y^2 - (3/2 - 9e/2) y + 9e^2/4 - 3e^3/4 = 0,
 
-    from the series y = 3e^2/2 + 4e^3 + 105e^4/8. Keeps full relative precision as e -> 0
-    (y ~ 3e^2/2, M-11), where the closed form (M-8) loses it; <= 6 iterations up to impingement.
+    on the branch y ~ 3e^2/2 (M-11) that starts at e = 0 and folds (F = F' = 0) at
+    e_f = 0.1890397 just beyond impingement e_1 = 0.1843946. Near a fold y is smooth in
+    w = sqrt(e_f - e), so the initial guess y0 = e^2 g(w), with g the degree-8 Chebyshev
+    interpolant of y / e^2 on e in [0, e_1], has a relative error below 4.3e-7; one Halley step
+    y = y0 - 2 F F' / (2 F'^2 - F F'') then leaves K (4.3e-7)^3 < 1e-19 relative (K < 1.2 on
+    [0, e_1]), so the result is exact to round-off, with full relative precision as e -> 0 (where
+    the closed form M-8 loses it). ``tests/test_dem_contact_geometry.py`` checks both figures
+    against a 50-digit reference. No loop and no data-dependent branch.
     """
     e = strain
     b2 = 0.75 + 2.25 * e
     b1 = 4.5 * e - 1.5
     b0 = e * e * (2.25 - 0.75 * e)
-    y = e * e * (1.5 + e * (4.0 + 13.125 * e))
-    for _ in range(8):
-        step = (((y + b2) * y + b1) * y + b0) / ((3.0 * y + 2.0 * b2) * y + b1)
-        y -= step
-        if abs(step) <= 1e-15 * y:
-            break
-    return y
+    y = truncated_radius_guess(e)
+    f = ((y + b2) * y + b1) * y + b0
+    slope = (3.0 * y + 2.0 * b2) * y + b1
+    curvature = 6.0 * y + 2.0 * b2
+    return y - 2.0 * f * slope / (2.0 * slope * slope - f * curvature)
 
 
 @numba.njit(**INLINE_OPTIONS)

@@ -13,6 +13,11 @@ grow like t^3). Each segment is a uniform grid on which Phi is smooth; segments 
 Phi varies fast, and the cell index finds a segment in O(1). Below rho_floor the force continues
 linearly, as in the exact law. The table holds sigma_y too, so that a force needs no other array
 (see the performance notes of :mod:`dem_contact.engine`).
+
+The same layout tabulates the master curve f(r_bar) = F_bar / sigma_y of the per-particle law
+(:func:`dem_contact.tabulate_master_curve`), with rho read as r_bar = r / R_eq and rho_floor =
+r_bar_sw; that table carries the 16 Frenning ``params`` after its nodes (its last 16 entries),
+for the fully dense bulk branch, and is evaluated by :func:`tabulated_particle_side`.
 """
 
 import math
@@ -21,6 +26,9 @@ import numba
 import numpy as np
 
 from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS
+
+from ._frenning_kernels import parameter_tuple, side_from_master_curve
+from ._frenning_layout import N_PARAMS
 
 HEADER = 7
 YIELD_STRESS = 6
@@ -62,6 +70,35 @@ def tabulated_side(table, plane_distance, radius):
     scaled, slope = tabulated_scaled_force(table, plane_distance / radius)
     sigma = table[YIELD_STRESS]
     return sigma * radius * radius * scaled, sigma * radius * slope
+
+
+@numba.njit(**INLINE_OPTIONS)
+def particle_parameters(table):
+    """The Frenning ``params`` a per-particle table carries after its nodes, as a tuple."""
+    return parameter_tuple(table, table.size - N_PARAMS)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def tabulated_particle_side(table, plane_distance, radius, req):
+    """One contact side of the tabulated per-particle law: (F, dF/dr, dF/dR_eq) [N, N/m, N/m].
+
+    ``_frenning_kernels.particle_side`` with f(r / R_eq) and df/dr_bar looked up in the table:
+    F = max(sigma_y R_eq^2 f, sigma_y R_p0^2 Phi_bulk(r / R_p0)), dF/dR_eq = sigma_y (2 R_eq f - r f')
+    on the master-curve branch, 0 on the bulk branch.
+    """
+    params = particle_parameters(table)
+    f, df = tabulated_scaled_force(table, plane_distance / req)
+    return side_from_master_curve(params, f, df, plane_distance, radius, req)
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def tabulated_particle_sides(table, plane_distance, radius, req):
+    """Vectorised :func:`tabulated_particle_side` over equal-length arrays."""
+    n = plane_distance.size
+    force, force_slope, req_slope = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        force[k], force_slope[k], req_slope[k] = tabulated_particle_side(table, plane_distance[k], radius[k], req[k])
+    return force, force_slope, req_slope
 
 
 @numba.njit(**NUMBA_OPTIONS)

@@ -25,10 +25,17 @@ Laws that see a contact from both sides (the truncated-geometry and Frenning law
 contact on the radical plane of the initial radii (M-38) and, for the Frenning laws, average the
 two sides' forces; the stiffness then carries the factors d r_ij / d d = r_ji / d.
 
-Performance notes (numba 0.68, measured by ``validation/bench_dem_contact.py``): an njit-to-njit
-call costs about 30 ns, so only the large exact Frenning kernels are out of line, once per pair;
-and an inlined function that receives two arrays gets reference-counting calls that numba does not
-prune (about 12 ns per call), so the tabulated path hands down the table alone.
+Performance notes (numba 0.68; ``validation/bench_dem_contact.py`` prints the figures). Every
+array a kernel binds costs an atomic reference-count increment and decrement unless numba's
+reference-count pruning pass removes the pair, and that pass gives up on control flow it cannot
+classify. An engine's pair loop therefore pays about 4 atomic operations (~10 ns) per pair if the
+inlined dispatcher below is written carelessly. :func:`pair_force` and :func:`wall_force` are
+written so that the pruner removes all of them, for any law id: the closed-form laws read their
+two scalars from ``params`` once, before any branch; the tabulated laws use ``table`` in one
+inlined branch each; and the exact Frenning kernels, which are large, are called out of line with
+the parameters as a tuple of floats (a value: no reference counting), never with an array.
+``tests/test_dem_contact_engine.py`` checks that an engine-shaped loop over :func:`pair_force`
+compiles without any per-pair reference counting.
 """
 
 import numba
@@ -37,8 +44,9 @@ from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS
 
 from . import _frenning_kernels
 from ._baseline_kernels import contact_circle_force, hertz, thornton_ning
+from ._frenning_kernels import parameter_tuple, side_from_master_curve
 from ._frenning_layout import YIELD_STRESS
-from ._table_kernels import tabulated_side
+from ._table_kernels import particle_parameters, tabulated_particle_side, tabulated_scaled_force, tabulated_side
 
 HERTZ = 0
 """Law id of :class:`dem_contact.HertzLaw`; ``params = [E / (1 - nu**2)]``."""
@@ -58,6 +66,10 @@ FRENNING_TABULATED = 6
 """Law id of :class:`dem_contact.TabulatedLaw`; ``params`` of the tabulated Frenning law (not read)
 and ``table`` as in :mod:`dem_contact._table_kernels` (it holds sigma_y); see also
 :func:`tabulated_pair_force`."""
+FRENNING_PARTICLE_TABULATED = 7
+"""Law id of :class:`dem_contact.TabulatedParticleLaw` (per-particle R_eq from a tabulated master
+curve); ``params`` of the Frenning law (for the R_eq update) and ``table`` the master-curve table
+of :mod:`dem_contact._table_kernels` with the Frenning ``params`` appended (for the bulk branch)."""
 
 LAW_NAMES = {
     HERTZ: "hertz",
@@ -67,6 +79,7 @@ LAW_NAMES = {
     FRENNING_HYDROSTATIC: "frenning",
     FRENNING_PARTICLE: "frenning_particle",
     FRENNING_TABULATED: "frenning_tabulated",
+    FRENNING_PARTICLE_TABULATED: "frenning_particle_tabulated",
 }
 
 _SMALLEST_DISTANCE = 1e-12
@@ -86,7 +99,7 @@ def radical_plane_distance(distance, radius_i, radius_j):
 
 @numba.njit(**INLINE_OPTIONS)
 def _exact_side(law_id, params, plane_distance, radius, req):
-    """(F, dF/dr, dF/dR_eq) of one side under an exact Frenning law."""
+    """(F, dF/dr, dF/dR_eq) of one side under an exact Frenning law (``params`` as a tuple)."""
     if law_id == FRENNING_PARTICLE:
         return _frenning_kernels.particle_side(params, plane_distance, radius, req)
     _, scaled, slope = _frenning_kernels.hydrostatic_state(params, plane_distance / radius)
@@ -94,12 +107,9 @@ def _exact_side(law_id, params, plane_distance, radius, req):
     return sigma * radius * radius * scaled, sigma * radius * slope, 0.0
 
 
-@numba.njit(**NUMBA_OPTIONS)
-def _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j):
-    """(F, dF/d(overlap), dF/dR_eq,i, dF/dR_eq,j) of an exact Frenning pair, out of line.
-
-    It is large, so the engine calls it once per pair (a call costs about as much as a lookup).
-    """
+@numba.njit(**INLINE_OPTIONS)
+def _two_sided(law_id, params, d, radius_i, radius_j, req_i, req_j):
+    """(F, dF/d(overlap), dF/dR_eq,i, dF/dR_eq,j) of a pair seen from both sides (M-38)."""
     if radius_i == radius_j and (law_id != FRENNING_PARTICLE or req_i == req_j):
         # both sides are the same contact (equal particles): evaluate it once, at the mid-plane
         force, slope, dreq = _exact_side(law_id, params, 0.5 * d, radius_i, req_i)
@@ -113,8 +123,14 @@ def _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j):
 
 
 @numba.njit(**NUMBA_OPTIONS)
+def _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j):
+    """:func:`_two_sided` for the exact Frenning laws, out of line (``params`` as a tuple)."""
+    return _two_sided(law_id, params, d, radius_i, radius_j, req_i, req_j)
+
+
+@numba.njit(**NUMBA_OPTIONS)
 def _exact_wall(law_id, params, distance, radius, req):
-    """(F, dF/d(overlap), dF/dR_eq) of an exact Frenning wall contact, out of line."""
+    """(F, dF/d(overlap), dF/dR_eq) of an exact Frenning wall contact, out of line (tuple ``params``)."""
     force, slope, dreq = _exact_side(law_id, params, distance, radius, req)
     return force, -slope, dreq
 
@@ -150,6 +166,33 @@ def tabulated_wall_force(table, distance, radius):
 
 
 @numba.njit(**INLINE_OPTIONS)
+def tabulated_particle_pair_force(table, distance, radius_i, radius_j, req_i, req_j):
+    """``(F, dF/d(overlap), dF/dR_eq,i, dF/dR_eq,j)`` of a :class:`dem_contact.TabulatedParticleLaw`.
+
+    What :func:`pair_force` computes for ``FRENNING_PARTICLE_TABULATED``, from the table alone.
+    Both table look-ups come first and the rest works on scalars (the form in which numba's
+    reference-count pruning succeeds, see the module's performance notes).
+    """
+    overlap = radius_i + radius_j - distance
+    if overlap <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    d = max(distance, _SMALLEST_DISTANCE * (radius_i + radius_j))
+    params = particle_parameters(table)
+    if radius_i == radius_j and req_i == req_j:
+        f, df = tabulated_scaled_force(table, 0.5 * d / req_i)
+        force, slope, dreq = side_from_master_curve(params, f, df, 0.5 * d, radius_i, req_i)
+        return force, -0.5 * slope, 0.5 * dreq, 0.5 * dreq
+    r_i = radical_plane_distance(d, radius_i, radius_j)
+    r_j = d - r_i
+    f_i, df_i = tabulated_scaled_force(table, r_i / req_i)
+    f_j, df_j = tabulated_scaled_force(table, r_j / req_j)
+    force_i, slope_i, dreq_i = side_from_master_curve(params, f_i, df_i, r_i, radius_i, req_i)
+    force_j, slope_j, dreq_j = side_from_master_curve(params, f_j, df_j, r_j, radius_j, req_j)
+    stiffness = -0.5 * (slope_i * r_j + slope_j * r_i) / d
+    return 0.5 * (force_i + force_j), stiffness, 0.5 * dreq_i, 0.5 * dreq_j
+
+
+@numba.njit(**INLINE_OPTIONS)
 def pair_force(law_id, params, table, distance, radius_i, radius_j, req_i, req_j, history):
     """Normal force of the pair contact (i, j) under the law ``law_id``.
 
@@ -167,26 +210,32 @@ def pair_force(law_id, params, table, distance, radius_i, radius_j, req_i, req_j
     overlap = radius_i + radius_j - distance
     if overlap <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, history
+    # the closed-form laws' parameters, read before any branch (see the module's performance notes)
+    first = params[0]
+    second = params[min(1, params.size - 1)]
     if law_id <= STORAKERS:
         effective_radius = radius_i * radius_j / (radius_i + radius_j)
         if law_id == HERTZ:
-            force, stiffness = hertz(0.5 * params[0], effective_radius, overlap)
+            force, stiffness = hertz(0.5 * first, effective_radius, overlap)
         elif law_id == THORNTON_NING:
-            force, stiffness, history = thornton_ning(
-                0.5 * params[0], effective_radius, params[1], overlap, history
-            )
+            force, stiffness, history = thornton_ning(0.5 * first, effective_radius, second, overlap, history)
         else:
-            force, stiffness = params[0] * effective_radius * overlap, params[0] * effective_radius
+            force, stiffness = first * effective_radius * overlap, first * effective_radius
         return force, stiffness, 0.0, 0.0, history
     d = max(distance, _SMALLEST_DISTANCE * (radius_i + radius_j))
     if law_id == TRUNCATED_GEOMETRY:
         r_i = radical_plane_distance(d, radius_i, radius_j)
-        force, stiffness = contact_circle_force(params[0], r_i, d - r_i, radius_i, d)
+        force, stiffness = contact_circle_force(first, r_i, d - r_i, radius_i, d)
         return force, stiffness, 0.0, 0.0, history
     if law_id == FRENNING_TABULATED:
         force, stiffness = tabulated_pair_force(table, d, radius_i, radius_j)
         return force, stiffness, 0.0, 0.0, history
-    force, stiffness, dreq_i, dreq_j = _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j)
+    if law_id == FRENNING_PARTICLE_TABULATED:
+        force, stiffness, dreq_i, dreq_j = tabulated_particle_pair_force(table, d, radius_i, radius_j, req_i, req_j)
+        return force, stiffness, dreq_i, dreq_j, history
+    force, stiffness, dreq_i, dreq_j = _exact_pair(
+        law_id, parameter_tuple(params, 0), d, radius_i, radius_j, req_i, req_j
+    )
     return force, stiffness, dreq_i, dreq_j, history
 
 
@@ -199,18 +248,23 @@ def wall_force(law_id, params, table, distance, radius, req, history):
     overlap = radius - distance
     if overlap <= 0.0:
         return 0.0, 0.0, 0.0, history
+    first = params[0]
+    second = params[min(1, params.size - 1)]
     if law_id == HERTZ:
-        force, stiffness = hertz(params[0], radius, overlap)
+        force, stiffness = hertz(first, radius, overlap)
     elif law_id == THORNTON_NING:
-        force, stiffness, history = thornton_ning(params[0], radius, params[1], overlap, history)
+        force, stiffness, history = thornton_ning(first, radius, second, overlap, history)
     elif law_id == STORAKERS:
-        force, stiffness = params[0] * radius * overlap, params[0] * radius
+        force, stiffness = first * radius * overlap, first * radius
     elif law_id == TRUNCATED_GEOMETRY:
-        force, stiffness = contact_circle_force(params[0], distance, 1.0, radius, 1.0)
+        force, stiffness = contact_circle_force(first, distance, 1.0, radius, 1.0)
     elif law_id == FRENNING_TABULATED:
         force, stiffness = tabulated_wall_force(table, distance, radius)
+    elif law_id == FRENNING_PARTICLE_TABULATED:
+        force, slope, dforce_dreq = tabulated_particle_side(table, distance, radius, req)
+        return force, -slope, dforce_dreq, history
     else:
-        force, stiffness, dforce_dreq = _exact_wall(law_id, params, distance, radius, req)
+        force, stiffness, dforce_dreq = _exact_wall(law_id, parameter_tuple(params, 0), distance, radius, req)
         return force, stiffness, dforce_dreq, history
     return force, stiffness, 0.0, history
 
@@ -222,8 +276,11 @@ def equivalent_radius_update(law_id, params, radius, req, virial, dvirial_dreq):
     For the per-particle Frenning law: the safeguarded root x of
     4 pi R_p0^3 J p(J) = S + S' (x - R_eq) with J = (x / R_p0)^3, S = ``virial`` and
     S' = ``dvirial_dreq`` (see ``_frenning_kernels.equivalent_radius_update``); it stays in
-    [R_p0 / 2^(1/3), R_p0]. Laws that do not use R_eq return ``radius`` unchanged.
+    [R_p0 / 2^(1/3), R_p0] (the same update for ``FRENNING_PARTICLE_TABULATED``). Laws that do
+    not use R_eq return ``radius`` unchanged.
     """
-    if law_id == FRENNING_PARTICLE:
-        return _frenning_kernels.equivalent_radius_update(params, radius, req, virial, dvirial_dreq)
+    if law_id == FRENNING_PARTICLE or law_id == FRENNING_PARTICLE_TABULATED:
+        return _frenning_kernels.equivalent_radius_update(
+            parameter_tuple(params, 0), radius, req, virial, dvirial_dreq
+        )
     return radius

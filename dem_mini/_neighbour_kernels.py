@@ -2,12 +2,13 @@
 
 Conventions: fractional coordinates ``s`` in [0, 1) per axis, cell lengths ``lengths`` [m], real
 separation ``dx = lengths * (s_j - s_i - floor(s_j - s_i + 1/2))`` (minimum image). The list is a
-*full* list in CSR form (``start[i]:start[i+1]`` indexes ``neighbours``): every pair appears in the
-rows of both particles, so a ``prange`` over rows has no write conflicts. A pair (i, j) is listed
-when ``|dx| < R_i + R_j + skin``.
+*half* list in CSR form (``start[i]:start[i+1]`` indexes ``neighbours``): a pair (i, j) is listed
+once, in the row of the smaller index, when ``|dx| < R_i + R_j + skin``.
 
 The cell list needs at least three bins per axis (bin width >= the largest list distance); for
-smaller cells every pair is tested.
+smaller cells every pair is tested. Particles stored in bin order (as :class:`dem_mini.Simulation`
+keeps them) are scanned faster: the three bins of a column along z are then one contiguous range
+of particle indices, and only the indices above the row's need to be looked at.
 """
 
 
@@ -37,14 +38,27 @@ def bin_of(s, n_bins):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def bin_starts(sorted_bins, n_total):
-    """CSR offsets of particles already sorted by bin: bin b holds ``starts[b]:starts[b+1]``."""
+def bin_sort(bins, n_total):
+    """Counting sort by bin: ``(order, starts, in_order)``.
+
+    ``order`` is the stable permutation that sorts ``bins`` (the same as
+    ``np.argsort(bins, kind="stable")``), bin b holds ``order[starts[b]:starts[b+1]]``, and
+    ``in_order`` tells whether ``bins`` was sorted already (``order`` is then the identity).
+    """
     starts = np.zeros(n_total + 1, dtype=np.int64)
-    for b in sorted_bins:
-        starts[b + 1] += 1
+    in_order = True
+    for k in range(bins.shape[0]):
+        starts[bins[k] + 1] += 1
+        if k > 0 and bins[k] < bins[k - 1]:
+            in_order = False
     for b in range(n_total):
         starts[b + 1] += starts[b]
-    return starts
+    order = np.empty(bins.shape[0], dtype=np.int64)
+    fill = starts[:-1].copy()
+    for k in range(bins.shape[0]):
+        order[fill[bins[k]]] = k
+        fill[bins[k]] += 1
+    return order, starts, in_order
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -70,11 +84,38 @@ def _is_neighbour(s, radius, lengths, skin, i, j):
 
 
 @numba.njit(**INLINE_OPTIONS)
-def _scan_cells(s, radius, lengths, skin, n_bins, starts, members, i, row):
-    """Neighbours j > i of particle i in the 27 bins around it, written to ``row`` while it has
-    room. Returns the count (which may exceed the room)."""
-    nx, ny, nz = n_bins[0], n_bins[1], n_bins[2]
+def _scan_range(s, radius, lengths, skin, members, in_order, lo, hi, i, row, c):
+    """Append the neighbours j > i among ``members[lo:hi]`` (indices lo:hi if ``in_order``) to ``row``."""
     room = row.shape[0]
+    sx, sy, sz = s[i, 0], s[i, 1], s[i, 2]
+    reach_i = radius[i] + skin
+    for q in range(max(lo, i + 1) if in_order else lo, hi):
+        j = q if in_order else members[q]
+        if j <= i:
+            continue
+        ax = s[j, 0] - sx
+        ay = s[j, 1] - sy
+        az = s[j, 2] - sz
+        dx = (ax - np.floor(ax + 0.5)) * lengths[0]
+        dy = (ay - np.floor(ay + 0.5)) * lengths[1]
+        dz = (az - np.floor(az + 0.5)) * lengths[2]
+        reach = reach_i + radius[j]
+        if dx * dx + dy * dy + dz * dz < reach * reach:
+            if c < room:
+                row[c] = j
+            c += 1
+    return c
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _scan_cells(s, radius, lengths, skin, n_bins, starts, members, in_order, i, row):
+    """Neighbours j > i of particle i in the 27 bins around it, written to ``row`` while it has
+    room. Returns the count (which may exceed the room).
+
+    The bins are visited column by column (x, y) and, within a column, in z order; the three bins
+    of a column are one range of ``members`` except where the column wraps around the cell.
+    """
+    nx, ny, nz = n_bins[0], n_bins[1], n_bins[2]
     bx = _bin_coordinate(s[i, 0], nx)
     by = _bin_coordinate(s[i, 1], ny)
     bz = _bin_coordinate(s[i, 2], nz)
@@ -82,15 +123,20 @@ def _scan_cells(s, radius, lengths, skin, n_bins, starts, members, i, row):
     for ox in range(-1, 2):
         cx = _wrap(bx + ox, nx)
         for oy in range(-1, 2):
-            cy = _wrap(by + oy, ny)
-            for oz in range(-1, 2):
-                b = (cx * ny + cy) * nz + _wrap(bz + oz, nz)
-                for q in range(starts[b], starts[b + 1]):
-                    j = members[q]
-                    if j > i and _is_neighbour(s, radius, lengths, skin, i, j):
-                        if c < room:
-                            row[c] = j
-                        c += 1
+            column = (cx * ny + _wrap(by + oy, ny)) * nz
+            if bz == 0:  # bins nz - 1 | 0, 1
+                c = _scan_range(s, radius, lengths, skin, members, in_order, starts[column + nz - 1],
+                                starts[column + nz], i, row, c)
+                c = _scan_range(s, radius, lengths, skin, members, in_order, starts[column],
+                                starts[column + 2], i, row, c)
+            elif bz == nz - 1:  # bins nz - 2, nz - 1 | 0
+                c = _scan_range(s, radius, lengths, skin, members, in_order, starts[column + nz - 2],
+                                starts[column + nz], i, row, c)
+                c = _scan_range(s, radius, lengths, skin, members, in_order, starts[column],
+                                starts[column + 1], i, row, c)
+            else:
+                c = _scan_range(s, radius, lengths, skin, members, in_order, starts[column + bz - 1],
+                                starts[column + bz + 2], i, row, c)
     return c
 
 
@@ -108,12 +154,13 @@ def _scan_all(s, radius, lengths, skin, i, row):
 
 
 @numba.njit(**PARALLEL_OPTIONS)
-def scan_rows(s, radius, lengths, skin, n_bins, starts, members, scratch):
+def scan_rows(s, radius, lengths, skin, n_bins, starts, members, in_order, scratch):
     """Half-list neighbours of every particle into ``scratch[i, :count_i]``; returns the counts.
 
-    With at least 3 bins per axis (``n_bins``) bin b holds ``members[starts[b]:starts[b+1]]``;
-    otherwise (``n_bins`` empty) every pair is tested. A count above the scratch width means the
-    row did not fit: scan again with wider rows.
+    With at least 3 bins per axis (``n_bins``) bin b holds ``members[starts[b]:starts[b+1]]``
+    (``in_order``: particles are in bin order, ``members`` is the identity); otherwise
+    (``n_bins`` empty) every pair is tested. A count above the scratch width means the row did not
+    fit: scan again with wider rows.
     """
     n = s.shape[0]
     counts = np.zeros(n, dtype=np.int64)
@@ -122,7 +169,7 @@ def scan_rows(s, radius, lengths, skin, n_bins, starts, members, scratch):
         if brute_force:
             counts[i] = _scan_all(s, radius, lengths, skin, i, scratch[i])
         else:
-            counts[i] = _scan_cells(s, radius, lengths, skin, n_bins, starts, members, i, scratch[i])
+            counts[i] = _scan_cells(s, radius, lengths, skin, n_bins, starts, members, in_order, i, scratch[i])
     return counts
 
 

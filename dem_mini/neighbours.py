@@ -27,7 +27,7 @@ def check_cell_size(lengths, list_reach):
 def bin_order(s, lengths, list_reach):
     """Permutation (int64) that sorts particles by their cell-list bin (stable)."""
     n_bins = bins_per_axis(lengths, list_reach)
-    return np.argsort(kernels.bin_of(s, n_bins), kind="stable").astype(np.int64)
+    return kernels.bin_sort(kernels.bin_of(s, n_bins), int(np.prod(n_bins)))[0]
 
 
 def neighbour_list(s, radius, lengths, skin, row_width=32):
@@ -57,15 +57,14 @@ def neighbour_list(s, radius, lengths, skin, row_width=32):
     list_reach = 2.0 * float(np.max(radius)) + skin
     check_cell_size(lengths, list_reach)
     n_bins = bins_per_axis(lengths, list_reach)
+    in_order = False
     if np.all(n_bins >= 3):
-        bins = kernels.bin_of(s, n_bins)
-        members = np.argsort(bins, kind="stable").astype(np.int64)
-        starts = kernels.bin_starts(bins[members], int(np.prod(n_bins)))
+        members, starts, in_order = kernels.bin_sort(kernels.bin_of(s, n_bins), int(np.prod(n_bins)))
     else:
         n_bins = members = starts = np.zeros(0, dtype=np.int64)
     while True:
         scratch = np.empty((s.shape[0], row_width), dtype=np.int64)
-        counts = kernels.scan_rows(s, radius, lengths, skin, n_bins, starts, members, scratch)
+        counts = kernels.scan_rows(s, radius, lengths, skin, n_bins, starts, members, in_order, scratch)
         longest = int(counts.max(initial=0))
         if longest <= row_width:
             break

@@ -13,6 +13,7 @@ from dem_contact import (
     engine,
     tabulate,
 )
+from dem_contact.tabulated import tabulate_master_curve
 
 E, NU, SIGMA, RADIUS = 10e9, 0.3, 100e6, 0.5e-3
 
@@ -115,10 +116,14 @@ def test_thornton_ning_history_through_the_engine():
     assert forces[-1] == 0.0 and forces[25] < law.force(overlaps[25])  # unloading is below loading
 
 
+PARTICLE = FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")
+PARTICLE_TABULATED = tabulate_master_curve(PARTICLE)
+
+
 @pytest.mark.parametrize(
     "law",
-    [TruncatedGeometryLaw(SIGMA, RADIUS), FRENNING, FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")],
-    ids=["truncated_geometry", "frenning", "frenning_particle"],
+    [TruncatedGeometryLaw(SIGMA, RADIUS), FRENNING, PARTICLE, PARTICLE_TABULATED],
+    ids=["truncated_geometry", "frenning", "frenning_particle", "frenning_particle_tabulated"],
 )
 def test_unequal_pairs_are_symmetric_and_stiffness_is_minus_force_derivative(law):
     radius_i, radius_j, req_i, req_j = RADIUS, 0.6 * RADIUS, 0.99 * RADIUS, 0.595 * RADIUS
@@ -136,8 +141,8 @@ def test_unequal_pairs_are_symmetric_and_stiffness_is_minus_force_derivative(law
     assert agree[touching].mean() > 0.97  # all but points within h of a kink
 
 
-def test_per_particle_pair_reports_the_equivalent_radius_sensitivity():
-    law = FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")
+@pytest.mark.parametrize("law", [PARTICLE, PARTICLE_TABULATED], ids=lambda law: law.name)
+def test_per_particle_pair_reports_the_equivalent_radius_sensitivity(law):
     distance, req = np.array([1.7 * RADIUS]), 0.99 * RADIUS
     out = _equal_pairs(law, distance, req=req)
     h = 1e-10 * RADIUS
@@ -146,8 +151,78 @@ def test_per_particle_pair_reports_the_equivalent_radius_sensitivity():
     assert out[0, 2] == pytest.approx(out[0, 3], rel=1e-12) and out[0, 2] > 0
 
 
+def test_tabulated_per_particle_pairs_and_walls_are_the_exact_law_within_its_bound():
+    rng = np.random.default_rng(3)
+    n = 4000
+    radius_j = np.where(rng.random(n) < 0.5, RADIUS, RADIUS * rng.uniform(0.6, 1.0, n))
+    req_i, req_j = RADIUS * rng.uniform(0.8, 1.0, n), radius_j * rng.uniform(0.8, 1.0, n)
+    req_j[:500] = req_i[:500] * radius_j[:500] / RADIUS  # some equal pairs: one side evaluated
+    distance = (RADIUS + radius_j) * rng.uniform(0.6, 1.02, n)
+    full = lambda value: np.full(n, value)  # noqa: E731
+    args = (distance, full(RADIUS), radius_j, req_i, req_j, full(0.0))
+    table = _pairs(PARTICLE_TABULATED.law_id, PARTICLE_TABULATED.params, PARTICLE_TABULATED.table, *args)
+    exact = _pairs(PARTICLE.law_id, PARTICLE.params, PARTICLE.table, *args)
+    scale = PARTICLE_TABULATED.rtol * (np.abs(exact[:, 0]) + 1e-3 * SIGMA * np.maximum(req_i, req_j) ** 2)
+    assert np.all(np.abs(table[:, 0] - exact[:, 0]) <= scale)
+    np.testing.assert_allclose(table[:, 1:4], exact[:, 1:4], rtol=1e-4, atol=1e-4 * SIGMA * RADIUS)
+    wall = np.linspace(0.5, 1.05, 301) * RADIUS
+    walls = [_walls(law.law_id, law.params, law.table, wall, RADIUS, full(0.97 * RADIUS)[:301], full(0.0)[:301])
+             for law in (PARTICLE_TABULATED, PARTICLE)]
+    assert np.all(np.abs(walls[0][:, 0] - walls[1][:, 0]) <= 1e-8 * (walls[1][:, 0] + 1e-3 * SIGMA * RADIUS**2))
+
+
+@numba.njit(cache=True)
+def _tabulated_particle_fast(table, distance, radius_j, req_i, req_j):
+    out = np.empty((distance.size, 4))
+    for k in range(distance.size):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = engine.tabulated_particle_pair_force(
+            table, distance[k], RADIUS, radius_j, req_i, req_j
+        )
+    return out
+
+
+def test_one_array_tabulated_particle_entry_equals_the_generic_dispatcher():
+    law = PARTICLE_TABULATED
+    distance = np.linspace(0.5, 1.05, 221) * (RADIUS + 0.7 * RADIUS)
+    fast = _tabulated_particle_fast(law.table, distance, 0.7 * RADIUS, 0.98 * RADIUS, 0.69 * RADIUS)
+    generic = _constant_pairs(law, distance, RADIUS, 0.7 * RADIUS, 0.98 * RADIUS, 0.69 * RADIUS)
+    np.testing.assert_array_equal(fast, generic[:, :4])
+
+
+def _neighbour_loop(law_id, params, table, positions, radius, start, neighbours, forces, stiffness):
+    """An engine's force pass: CSR rows of a half list, f_i in registers, f_j scattered."""
+    for i in range(radius.size):
+        fx = 0.0
+        k_sum = 0.0
+        for p in range(start[i], start[i + 1]):
+            j = neighbours[p]
+            d = abs(positions[j] - positions[i])
+            force, k, _, _, _ = engine.pair_force(law_id, params, table, d, radius[i], radius[j],
+                                                  radius[i], radius[j], 0.0)
+            fx -= force
+            forces[j] += force
+            k_sum += k
+            stiffness[j] += k
+        forces[i] += fx
+        stiffness[i] += k_sum
+
+
+def test_engine_pair_loop_compiles_without_reference_counting_per_pair():
+    """numba's reference-count pruning removes every incref/decref from the pair loop of an engine
+    that calls pair_force with a run-time law id (each costs an atomic operation per pair): the
+    only ones left are those of the loop function's own 8 array arguments, once each at entry."""
+    loop = numba.njit(error_model="numpy")(_neighbour_loop)  # not cached: its LLVM IR is inspected
+    law = HertzLaw(E, NU, RADIUS)
+    zeros = np.zeros(3)
+    loop(law.law_id, law.params, law.table, zeros, np.full(3, RADIUS), np.zeros(4, dtype=np.int64),
+         np.zeros(0, dtype=np.int64), zeros.copy(), zeros.copy())
+    ir = loop.inspect_llvm(loop.signatures[0])
+    body = ir[ir.index("define"):ir.index("define", ir.index("define") + 1)]
+    assert body.count("@NRT_incref(") <= 8 and "@NRT_incref(" in ir  # the count is of a real IR
+
+
 @pytest.mark.parametrize(
-    "law", STATELESS + [FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")], ids=lambda law: law.name
+    "law", STATELESS + [PARTICLE, PARTICLE_TABULATED], ids=lambda law: law.name
 )
 def test_coincident_and_inverted_contacts_stay_finite(law):
     distance = np.array([0.0, 1e-300, 1e-12, 0.1 * RADIUS])
@@ -174,10 +249,10 @@ def test_radical_plane_gives_equal_contact_radius_from_both_sides():
 
 
 def test_law_flags_and_names():
-    particle = FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")
-    assert particle.uses_equivalent_radius and not FRENNING.uses_equivalent_radius
+    assert PARTICLE.uses_equivalent_radius and PARTICLE_TABULATED.uses_equivalent_radius
+    assert not FRENNING.uses_equivalent_radius
     assert ThorntonNingLaw(E, NU, SIGMA, RADIUS).has_history and not FRENNING.has_history
-    names = {law.name for law in STATELESS} | {particle.name}
+    names = {law.name for law in STATELESS} | {PARTICLE.name, PARTICLE_TABULATED.name}
     assert names == set(engine.LAW_NAMES.values())
 
 

@@ -1,11 +1,13 @@
 """Hydrostatic cell geometry and master curve (model.md §3-§6) against closed forms.
 
 The numba kernels are checked against the numpy closed forms of :mod:`dem_contact.hydrostatic`,
-which use the trigonometric root (M-8) where the kernels use Newton's method on (M-7).
+which use the trigonometric root (M-8) where the kernels take a Halley step on (M-7).
 """
 
+import decimal
 import math
 
+import numba
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -13,6 +15,7 @@ from scipy.integrate import quad
 from dem_contact import FrenningLaw, hydrostatic
 from dem_contact import _frenning_kernels as kernels
 from dem_contact._frenning_layout import ALPHA, BETA, PRESSURE_MODEL
+from dem_contact._geometry_kernels import truncated_radius_excess, truncated_radius_guess
 
 R1 = hydrostatic.R_BAR_IMPINGEMENT
 RD = hydrostatic.R_BAR_FULL_DENSITY
@@ -47,6 +50,42 @@ def test_truncated_radius_solves_the_cubic_on_stage_one():
     residual = big**3 - 9 * r / 4 * big**2 + 3 * r**3 / 4 + 0.5
     assert np.max(np.abs(residual)) <= 1e-12
     assert np.all(np.diff(big) < 0)  # the radius grows as the walls close in
+
+
+def _fifty_digit_excess(strain):
+    """Independent reference: Newton's method on (M-7) in y = R_bar - 1 with 50 decimal digits."""
+    with decimal.localcontext() as context:
+        context.prec = 50
+        e = decimal.Decimal(strain)
+        b2, b1, b0 = decimal.Decimal("0.75") + 9 * e / 4, 9 * e / 2 - decimal.Decimal("1.5"), e * e * (9 - 3 * e) / 4
+        y = 3 * e * e / 2
+        for _ in range(100):
+            step = (((y + b2) * y + b1) * y + b0) / ((3 * y + 2 * b2) * y + b1)
+            y -= step
+            if abs(step) <= decimal.Decimal("1e-45") * y:
+                break
+        return y
+
+
+@numba.njit(cache=True)
+def _excess_and_guess(strain):
+    out = np.empty((strain.size, 2))
+    for k in range(strain.size):
+        out[k, 0] = truncated_radius_excess(strain[k])
+        out[k, 1] = truncated_radius_guess(strain[k])
+    return out
+
+
+def test_stage_one_cubic_kernel_is_exact_to_round_off_and_its_guess_within_its_bound():
+    """The fold-aware guess is within 4.3e-7 and one Halley step leaves only round-off (a few ulp),
+    down to tiny strains (relative precision kept) and up to impingement (next to the fold)."""
+    strain = np.concatenate([np.geomspace(1e-14, 1e-2, 25), np.linspace(0.0, 1.0, 121)[1:] * (1.0 - R1)])
+    out = _excess_and_guess(strain)
+    reference = [_fifty_digit_excess(e) for e in strain]
+    error = [abs(float((decimal.Decimal(v) - ref) / ref)) for v, ref in zip(out[:, 0], reference)]
+    guess = [abs(float((decimal.Decimal(v) - ref) / ref)) for v, ref in zip(out[:, 1], reference)]
+    assert max(error) <= 4 * np.finfo(float).eps and max(guess) <= 4.3e-7
+    assert _excess_and_guess(np.zeros(1))[0, 0] == 0.0
 
 
 def test_volume_of_the_truncated_sphere_is_the_particle_volume():
@@ -191,7 +230,7 @@ def test_numba_master_curve_equals_numpy_twin(options):
 
 
 def test_numba_contact_area_keeps_relative_precision_at_tiny_strain():
-    """The kernel's Newton form of (M-7) resolves A_bar ~ 2 pi e where 1 - r_bar loses digits."""
+    """The kernel's strain form of (M-7) resolves A_bar ~ 2 pi e where 1 - r_bar loses digits."""
     law = FrenningLaw(10e9, 0.3, 100e6, 0.5e-3, hardening=False, alpha=1.0)
     assert law.params[ALPHA] == 1.0 and law.params[BETA] == 0.0 and law.params[PRESSURE_MODEL] == 0
     r_bar = 1.0 - np.array([1e-12, 1e-9, 1e-6])

@@ -1,4 +1,5 @@
-"""Tabulated fast path: within its stated bound of the exact law, monotone, and the kernel's twin."""
+"""Tabulated fast paths (hydrostatic law, per-particle master curve): within their stated bounds of
+the exact law, monotone, and the kernel's twin."""
 
 import functools
 
@@ -7,9 +8,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dem_contact import FrenningLaw, HertzLaw, tabulate
+from dem_contact import FrenningLaw, HertzLaw, engine, tabulate
 from dem_contact import _table_kernels as layout
-from dem_contact.tabulated import PHI_FLOOR
+from dem_contact._frenning_kernels import master_curves
+from dem_contact._frenning_layout import SWITCH_RADIUS
+from dem_contact.tabulated import PHI_FLOOR, porosity_of, tabulate_master_curve
 
 E, RADIUS = 10e9, 0.5e-3
 OPTIONS = [
@@ -116,3 +119,83 @@ def test_tabulate_rejects_bad_input():
         tabulate(exact, rtol=0.5)
     with pytest.raises(ValueError, match="law must be a FrenningLaw"):
         tabulate(HertzLaw(E, 0.3, RADIUS))
+
+
+# -- the tabulated master curve of the per-particle law ------------------------------------------
+
+
+@functools.lru_cache(maxsize=None)
+def particle_laws(options, rtol=1e-8):
+    arguments = {"E": E, "nu": 0.3, "yield_stress": 100e6, "radius": RADIUS, "variant": "particle"}
+    exact = FrenningLaw(**(arguments | dict(options)))
+    return exact, tabulate_master_curve(exact, rtol)
+
+
+def _master_curve_bound(exact, table, r_bar):
+    phi = porosity_of(r_bar)
+    reference = master_curves(exact.params, r_bar, phi)[0]
+    tabulated = table.master_curve(r_bar)[0]
+    return np.abs(tabulated - reference) / (table.rtol * (np.abs(reference) + PHI_FLOOR))
+
+
+@pytest.mark.parametrize("options", OPTIONS, ids=IDS)
+def test_tabulated_master_curve_is_within_its_stated_bound(options):
+    exact, table = particle_laws(options)
+    switch = exact.params[SWITCH_RADIUS]
+    t = np.random.default_rng(17).uniform(0.0, np.sqrt(1.0 - switch), 100_000)
+    assert np.max(_master_curve_bound(exact, table, 1.0 - t * t)) <= 1.0
+    assert table.n_nodes < 4000 and table.law_id == engine.FRENNING_PARTICLE_TABULATED
+
+
+@given(st.sampled_from(OPTIONS), st.floats(0.0, 1.0))
+def test_tabulated_master_curve_bound_at_arbitrary_points(options, fraction):
+    exact, table = particle_laws(options)
+    r_bar = exact.params[SWITCH_RADIUS] + fraction * (1.0 - exact.params[SWITCH_RADIUS])
+    assert _master_curve_bound(exact, table, np.array([r_bar]))[0] <= 1.0
+
+
+@pytest.mark.parametrize("options", OPTIONS[:3], ids=IDS[:3])
+def test_master_curve_table_kernel_equals_numpy_twin(options):
+    _, table = particle_laws(options)
+    r_bar = np.random.default_rng(13).uniform(table.table[1] + 1e-9, 1.0 - 1e-12, 20_000)
+    np.testing.assert_allclose(table.master_curve(r_bar)[0], _numpy_hermite(table.table, r_bar), rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("options", OPTIONS, ids=IDS)
+def test_tabulated_side_force_is_the_exact_side_within_the_bound(options):
+    """Every branch: master curve, its tangent continuation below r_bar_sw, and the bulk branch (exact)."""
+    exact, table = particle_laws(options)
+    rng = np.random.default_rng(23)
+    req = RADIUS * rng.uniform(2 ** (-1 / 3), 1.0, 50_000)
+    r = req * rng.uniform(0.6, 1.05, req.size)
+    force, dforce_dr, dforce_dreq = table.local_force(r, req)
+    reference, dreference_dr, dreference_dreq = exact.local_force(r, req)
+    sigma = exact.yield_stress
+    assert np.all(np.abs(force - reference) <= table.rtol * (np.abs(reference) + PHI_FLOOR * sigma * req**2))
+    np.testing.assert_allclose(dforce_dr, dreference_dr, rtol=1e-4, atol=1e-4 * sigma * RADIUS)
+    np.testing.assert_allclose(dforce_dreq, dreference_dreq, rtol=1e-4, atol=1e-4 * sigma * RADIUS)
+    bulk = reference > sigma * req**2 * np.maximum(master_curves(exact.params, r / req, porosity_of(r / req))[0], 0) + 1
+    np.testing.assert_array_equal(force[bulk], reference[bulk])  # the bulk branch is not tabulated
+
+
+def test_tabulated_particle_law_keeps_the_exact_update_and_interface():
+    exact, table = particle_laws(())
+    assert table.uses_equivalent_radius and not table.has_history
+    virial = np.linspace(0.0, 2.0, 9) * 4 * np.pi * RADIUS**3 * exact.yield_stress
+    np.testing.assert_array_equal(
+        table.update_equivalent_radius(virial, RADIUS), exact.update_equivalent_radius(virial, RADIUS)
+    )
+    wall = np.array([0.95, 0.8, 0.3]) * RADIUS
+    np.testing.assert_array_equal(table.wall_force(wall), exact.wall_force(wall))
+    assert exact.max_stiffness <= table.max_stiffness <= exact.max_stiffness * (1 + 1e-3)
+    tabulated_from_hydrostatic = tabulate_master_curve(FrenningLaw(E, 0.3, 100e6, RADIUS))
+    np.testing.assert_array_equal(tabulated_from_hydrostatic.table, table.table)
+
+
+def test_tabulate_master_curve_rejects_bad_input():
+    with pytest.raises(ValueError, match="law must be a FrenningLaw"):
+        tabulate_master_curve(HertzLaw(E, 0.3, RADIUS))
+    with pytest.raises(ValueError, match=r"rtol must be in \[1e-12, 0.01\]"):
+        tabulate_master_curve(particle_laws(())[0], rtol=0.0)
+    with pytest.raises(ValueError, match="equivalent_radius must be in"):
+        particle_laws(())[1].local_force(0.9 * RADIUS, 0.0)

@@ -29,7 +29,7 @@ import time
 import numba
 import numpy as np
 
-from dem_contact import FrenningLaw, HertzLaw, engine, simple_cubic_updates, tabulate
+from dem_contact import FrenningLaw, HertzLaw, engine, simple_cubic_updates, tabulate, tabulate_master_curve
 from dem_contact.tabulated import PHI_FLOOR
 from densecontact.io import environment
 from densecontact.numba_options import NUMBA_OPTIONS
@@ -82,6 +82,7 @@ def throughput():
     laws = {
         "Hertz": HertzLaw(E, NU, RADIUS),
         "Frenning per-particle R_eq (exact)": FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle"),
+        "Frenning per-particle R_eq (tabulated f)": tabulate_master_curve(hydrostatic),
         "Frenning hydrostatic (exact, root solve)": hydrostatic,
         "Frenning tabulated": table,
         "Frenning tabulated, tabulated_pair_force": table,
