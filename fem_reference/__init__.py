@@ -12,15 +12,28 @@ rollers on the symmetry planes and kinematic rigid walls. Design notes: ``shared
     walls = WallSchedule(start=mesh.radius).move(duration=2e-5, rates=-1.0).hold(duration=5e-6)
     result = Simulation(mesh, material, walls).run()
     print(result.wall_force[-1])          # octant wall forces [N]
+
+Scenes (:mod:`fem_reference.scenes`) wrap this into the loading paths of the reference dataset and
+write run directories with full-particle histories (``python -m fem_reference`` on the shell)::
+
+    history = hydrostatic(material, mesh, to=0.78).run(out="runs/h")
+    print(history["relative_position_x"][-1], history["force_x"][-1])   # ρ, full-particle F [N]
 """
 
 from .element import ElementReference, Solid, hourglass_moduli
 from .material import VOLUMETRIC_FUNCTIONS, Material, MaterialState, volumetric_pressure
 from .mesh import HexMesh, OctantMesh, hexahedron_volumes, octant_mesh, scaled_jacobians
 from .solver import Output, RunResult, Simulation
+from .scenes import COLUMN_DOCS, COLUMNS, Scene, hydrostatic, triaxial
+from .surface import ContactSurface, outer_faces
+from .fields import FrameWriter, element_fields
 from .walls import WallSchedule
 
 __all__ = [
+    "COLUMNS",
+    "COLUMN_DOCS",
+    "ContactSurface",
+    "FrameWriter",
     "ElementReference",
     "HexMesh",
     "Material",
@@ -28,13 +41,18 @@ __all__ = [
     "OctantMesh",
     "Output",
     "RunResult",
+    "Scene",
     "Simulation",
     "Solid",
     "VOLUMETRIC_FUNCTIONS",
     "WallSchedule",
+    "element_fields",
     "hexahedron_volumes",
+    "hydrostatic",
     "hourglass_moduli",
     "octant_mesh",
+    "outer_faces",
     "scaled_jacobians",
+    "triaxial",
     "volumetric_pressure",
 ]

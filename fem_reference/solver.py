@@ -186,6 +186,7 @@ class Simulation:
         self.work = np.zeros(3)  # [W_ext, W_int, damping dissipation]
         self.totals = np.zeros(kernels.N_TOTALS)
         self._length = None  # min V/A_max of the last inspection: sets the next chunk's Δt
+        self.min_scaled_jacobian = 1.0  # of the last inspection (end of the last chunk)
         self._energy_floor = 1e-12 * material.shear_modulus * mesh.volume()
         extent = float(np.ptp(mesh.points, axis=0).max())  # the radius, for an octant
         self.fundamental_frequency = 2.0 * math.pi / material.fundamental_period(extent)
@@ -202,6 +203,12 @@ class Simulation:
     def stable_time_step(self):
         """safety · min_e(V_e / A_max,e) / c_d in the current configuration [s]."""
         return self._time_step(self._inspect()[1])
+
+    def planned_time_step(self):
+        """The step size the next :meth:`advance` will use [s] (from the last inspection)."""
+        if self._length is None:
+            self._length = self._inspect()[1]
+        return self._time_step(self._length)
 
     def _time_step(self, length):
         if not length > 0.0:
@@ -224,9 +231,7 @@ class Simulation:
             the chunk), a non-finite value, or energies growing beyond the work put in.
         """
         n_steps = checks.integer("n_steps", n_steps, low=1)
-        if self._length is None:
-            self._length = self._inspect()[1]
-        dt = self._time_step(self._length)
+        dt = self.planned_time_step()
         self.clock[1] = dt
         if self.step == 0:
             self.clock[2] = dt
@@ -248,6 +253,7 @@ class Simulation:
             raise DivergenceError("non-finite nodal displacement or velocity", self.step, self.time)
         quality, self._length = self._inspect()
         worst = int(np.argmin(quality))
+        self.min_scaled_jacobian = float(quality[worst])
         if not quality[worst] > 0.0:
             raise DivergenceError(
                 f"inverted element {worst} (a corner's scaled Jacobian is {quality[worst]:.3g})",
@@ -287,9 +293,7 @@ class Simulation:
         bar = progress_bar(end, "fem_reference", unit="s", enabled=progress)
         with bar:
             while self.time < end * (1.0 - 1e-12):
-                if self._length is None:
-                    self._length = self._inspect()[1]
-                remaining = math.ceil((end - self.time) / self._time_step(self._length))
+                remaining = math.ceil((end - self.time) / self.planned_time_step())
                 before = self.time
                 output = self.advance(max(1, min(output_every, remaining)))
                 outputs.append(output)

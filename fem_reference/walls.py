@@ -3,7 +3,9 @@
 A :class:`WallSchedule` is a chain of segments. Each segment moves every wall from its position at
 the start of the segment to its own end position over the segment's duration, either at a
 constant rate (``profile="linear"``) or along the smooth S-ramp w(s) = w0 + Δw [s − sin(2πs)/(2π)],
-s = (t − t0)/duration, which starts and stops at zero velocity (``profile="smooth"``, fem.md §3).
+s = (t − t0)/duration, which starts and stops at zero velocity (``profile="smooth"``, fem.md §3),
+or the ramp-up w(s) = w0 + Δw [s − sin(πs)/π], which starts at rest and ends at twice the mean
+rate, 2Δw/duration, to join a constant-rate segment without a jump in velocity (``profile="ramp"``).
 A hold is a segment with Δw = 0. Each segment carries a mass-proportional damping ratio ξ
 (fraction of critical damping of the fundamental mode): light while loading, heavy in holds.
 After its last segment a schedule holds its final positions.
@@ -22,8 +24,8 @@ import numpy as np
 from densecontact import checks
 from densecontact.numba_options import NUMBA_OPTIONS
 
-LINEAR, SMOOTH = 0, 1
-PROFILES = {"linear": LINEAR, "smooth": SMOOTH}
+LINEAR, SMOOTH, RAMP = 0, 1, 2
+PROFILES = {"linear": LINEAR, "smooth": SMOOTH, "ramp": RAMP}
 
 
 class WallSchedule:
@@ -71,8 +73,9 @@ class WallSchedule:
             End positions instead of rates (give exactly one of the two).
         damping : float
             Damping ratio ξ ≥ 0 during the segment.
-        profile : {"linear", "smooth"}
-            Constant rate, or the zero-start/zero-stop S-ramp with the same end positions.
+        profile : {"linear", "smooth", "ramp"}
+            Constant rate, the zero-start/zero-stop S-ramp, or the ramp-up from rest (module
+            docstring), each with the same end positions.
         """
         duration = checks.positive("duration", duration)
         if (rates is None) == (to is None):
@@ -99,11 +102,11 @@ class WallSchedule:
         return float(segment_damping(checks.scalar("time", time), self.times, self.damping))
 
     def max_speed(self):
-        """Largest wall speed over the schedule [m/s] (the S-ramp peaks at twice its mean rate)."""
+        """Largest wall speed over the schedule [m/s] (S-ramps and ramp-ups peak at twice their mean rate)."""
         if len(self.damping) == 0:
             return 0.0
         mean = np.abs(np.diff(self.positions, axis=0)).max(axis=1) / np.diff(self.times)
-        return float(np.max(mean * np.where(self.profiles == SMOOTH, 2.0, 1.0)))
+        return float(np.max(mean * np.where(self.profiles == LINEAR, 1.0, 2.0)))
 
     def kernel_arrays(self):
         """(times, positions, profiles, damping) as the kernels take them."""
@@ -156,6 +159,8 @@ def wall_positions(time, times, positions, profiles, out):
     s = (time - times[k]) / (times[k + 1] - times[k])
     if profiles[k] == SMOOTH:
         s = s - math.sin(2.0 * math.pi * s) / (2.0 * math.pi)
+    elif profiles[k] == RAMP:
+        s = s - math.sin(math.pi * s) / math.pi
     for axis in range(3):
         out[axis] = positions[k, axis] + s * (positions[k + 1, axis] - positions[k, axis])
 

@@ -1,0 +1,113 @@
+"""Command line of fem_reference: run a wall-loading scene into a run directory.
+
+    python -m fem_reference hydrostatic --nu 0.3 --yield-stress 100e6 --n 24 --m 16 --to 0.78 --out DIR
+    python -m fem_reference triaxial --rates 1,0.5,0.5 --nu 0.3 --yield-stress 100e6 --out DIR
+    python -m fem_reference --resume DIR
+
+E = 10 GPa and R = 0.5 mm by default; m defaults to round(2n/3). Ctrl-C stops with a valid partial
+history; ``--resume DIR`` continues from the last checkpoint and gives the same history as an
+uninterrupted run. Columns: ``fem_reference.scenes.COLUMN_DOCS``.
+"""
+
+import argparse
+import signal
+import sys
+
+from densecontact import DivergenceError
+
+from .material import Material
+from .mesh import octant_mesh
+from .scenes import DEFAULT_DAMPING, DEFAULT_LOADING_PERIODS, DEFAULT_RAMP_PERIODS, Scene, hydrostatic, triaxial
+
+
+def _scene_options(parser):
+    parser.add_argument("--E", type=float, default=10e9, help="Young's modulus [Pa] (10e9)")
+    parser.add_argument("--nu", type=float, required=True, help="Poisson's ratio")
+    parser.add_argument("--yield-stress", type=float, default=None, help="σy [Pa] (omit: elastic)")
+    parser.add_argument("--volumetric", default="quadratic", help="U(J): quadratic, simo_hughes, logarithmic")
+    parser.add_argument("--radius", type=float, default=0.5e-3, help="R_p0 [m] (0.5e-3)")
+    parser.add_argument("--n", type=int, default=24, help="inner-cube elements per edge (24)")
+    parser.add_argument("--m", type=int, default=None, help="radial shell elements (round(2n/3))")
+    parser.add_argument("--to", type=float, default=0.78, help="final ρ = w/R_p0 of the fastest wall (0.78)")
+    parser.add_argument("--start", default="1,1,1", help="initial wall positions / R_p0, x,y,z (1,1,1)")
+    parser.add_argument("--loading-periods", type=float, default=DEFAULT_LOADING_PERIODS,
+                        help=f"loading time in fundamental periods T1 ({DEFAULT_LOADING_PERIODS:g})")
+    parser.add_argument("--damping", type=float, default=DEFAULT_DAMPING,
+                        help=f"damping ratio while loading ({DEFAULT_DAMPING:g})")
+    parser.add_argument("--ramp-periods", type=float, default=DEFAULT_RAMP_PERIODS,
+                        help=f"smooth start from rest [T1] ({DEFAULT_RAMP_PERIODS:g})")
+    parser.add_argument("--hold-periods", type=float, default=0.0, help="damped hold after loading [T1] (0)")
+    parser.add_argument("--outputs", type=int, default=440, help="history rows after t = 0 (440)")
+    parser.add_argument("--stabilisation", default="gamma", help="hourglass vectors: gamma or h")
+    parser.add_argument("--time-step-safety", type=float, default=0.85, help="Δt / (L_e/c_d) (0.85)")
+    parser.add_argument("--frames", type=int, default=0, help="number of .vtu frames (0)")
+    parser.add_argument("--out", required=True, help="run directory")
+
+
+def _parser():
+    parser = argparse.ArgumentParser(prog="python -m fem_reference", description=__doc__.splitlines()[0])
+    parser.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint")
+    commands = parser.add_subparsers(dest="scene")
+    _scene_options(commands.add_parser("hydrostatic", help="equal wall rates"))
+    tri = commands.add_parser("triaxial", help="wall rates in a given ratio (1,0,0: closed die)")
+    tri.add_argument("--rates", required=True, help="relative wall rates x,y,z, e.g. 1,0.5,0.5")
+    _scene_options(tri)
+    return parser
+
+
+def _triple(name, text):
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise ValueError(f"--{name} must be three numbers like 1,0.5,0.5, got {text!r}")
+    return values
+
+
+def _build(args):
+    material = Material(E=args.E, nu=args.nu, yield_stress=args.yield_stress, volumetric=args.volumetric)
+    m = args.m if args.m is not None else max(1, round(2 * args.n / 3))
+    mesh = octant_mesh(radius=args.radius, n=args.n, m=m)
+    options = dict(
+        loading_periods=args.loading_periods, damping=args.damping, hold_periods=args.hold_periods,
+        outputs=args.outputs, stabilisation=args.stabilisation, time_step_safety=args.time_step_safety,
+        start=_triple("start", args.start), ramp_periods=args.ramp_periods,
+    )
+    if args.scene == "hydrostatic":
+        return hydrostatic(material, mesh, to=args.to, **options)
+    return triaxial(material, mesh, _triple("rates", args.rates), to=args.to, **options)
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt  # a kill (SIGTERM) ends the run like Ctrl-C: the history is saved
+
+
+def main(argv=None):
+    signal.signal(signal.SIGTERM, _interrupt)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if (args.resume is None) == (args.scene is None):
+        parser.error("give a scene (hydrostatic or triaxial) or --resume DIR")
+    try:
+        if args.resume:
+            scene, options = Scene.from_run(args.resume)
+            out, frames, resume = args.resume, options["frames"], True
+        else:
+            scene, out, frames, resume = _build(args), args.out, args.frames, False
+        print(f"fem_reference {scene.kind}: {scene.mesh!r}, rates {scene.rates.tolist()} to "
+              f"{scene.to}, {scene.loading_periods:g} T1 → {out}", file=sys.stderr)
+        history = scene.run(out=out, frames=frames, resume=resume)
+    except ValueError as error:
+        parser.exit(2, f"error: {error}\n")
+    except DivergenceError as error:
+        parser.exit(3, f"diverged: {error}\n")
+    except KeyboardInterrupt:
+        parser.exit(130, f"interrupted: the history so far is in {out}; continue with --resume {out}\n")
+    print(f"done: {len(history['time'])} rows, final ρ_x = {history['relative_position_x'][-1]:.4f}, "
+          f"F_x = {history['force_x'][-1]:.5g} N, R_eq = {history['equivalent_radius'][-1]:.6g} m")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,408 @@
+"""Wall-loading scenes of one particle: hydrostatic and triaxial compression, with holds.
+
+A scene is a mesh, a material and a wall path: the three frictionless walls x = w_x, y = w_y,
+z = w_z start touching the poles (w = R_p0) and move toward the centre at constant rates in the
+given ratio until the fastest wall reaches ``to``·R_p0, over ``loading_periods`` fundamental
+periods T₁ with light mass-proportional damping ξ, optionally followed by a heavily damped hold.
+The walls start from rest: over the first ``ramp_periods`` T₁ they accelerate smoothly to their
+constant rates (``WallSchedule`` profile ``"ramp"``), so that the start excites no vibration.
+A wall of rate 0 stays where it is: ``rates=(1, 0, 0)`` is closed-die uniaxial compression, the
+lateral walls held at first contact (they touch the particle from the start)::
+
+    material = Material(E=10e9, nu=0.3, yield_stress=100e6)
+    scene = hydrostatic(material, octant_mesh(n=12, m=8), to=0.78)
+    history = scene.run(out="runs/hydrostatic")      # dict of columns, also history.csv/.npz
+    print(history["relative_position_x"][-1], history["force_x"][-1])
+
+:meth:`Scene.run` writes a run directory (``densecontact.io``): ``run.json`` (every parameter),
+``history.csv`` appended row by row (a killed run leaves a valid prefix), ``history.npz``,
+``checkpoint.npz`` written atomically every ``checkpoint_interval`` seconds, ``outcome.json``
+(status, wall time, steps), and with ``frames`` > 0 ``frames/*.vtu`` + ``frames.pvd``
+(:mod:`fem_reference.fields`). ``run(out, resume=True)`` continues from the last checkpoint and
+gives the same history, bit for bit, as an uninterrupted run.
+
+History columns (SI units; **full-particle values**: the meshed octant's wall forces, reactions and
+contact areas × 4, its volume and energies × 8), one row per output, the first at t = 0:
+see :data:`COLUMN_DOCS`.
+"""
+
+import json
+import math
+import tempfile
+import time as wall_clock
+from pathlib import Path
+
+import numpy as np
+
+from densecontact import checks, io
+from densecontact.progress import progress_bar
+
+from .fields import FrameWriter
+from .material import Material
+from .mesh import OctantMesh, octant_mesh
+from .solver import Output, Simulation
+from .surface import ContactSurface
+from .walls import WallSchedule
+
+_AXES = "xyz"
+
+
+def _per_axis(name, unit, meaning):
+    return [(f"{name}_{a}", unit, meaning.format(axis=a)) for a in _AXES]
+
+
+COLUMN_DOCS = (
+    [("time", "s", "simulated time of the force evaluation"),
+     ("step", "-", "index of the force evaluation"),
+     ("time_step", "s", "step size in use")]
+    + _per_axis("wall_position", "m", "position w of the wall normal to {axis} (distance r from the centre)")
+    + _per_axis("relative_position", "-", "ρ = w/R_p0, R_p0 the initial particle radius")
+    + _per_axis("scaled_position", "-", "r̄ = w/R_eq (model.md §2)")
+    + _per_axis("force", "N", "compressive force on one full-particle face {axis} (4 × octant wall force)")
+    + _per_axis("reaction", "N", "symmetry-plane reaction normal to {axis} × 4 (equals force_{axis} in equilibrium)")
+    + _per_axis("area", "m²", "contact area of one full face {axis}, interpolated boundary (× 4; fem_reference.surface)")
+    + _per_axis("tributary_area", "m²", "contact area of one full face {axis}, nodal tributary area (× 4)")
+    + _per_axis("contact_nodes", "-", "nodes of the octant held by wall {axis}")
+    + [("volume", "m³", "particle volume V = (V_h/V_h0)·4πR_p0³/3: the mesh volume V_h normalised by its discrete initial value V_h0"),
+       ("volume_ratio", "-", "V/V_p0 = V_h/V_h0"),
+       ("equivalent_radius", "m", "R_eq = (3V/4π)^(1/3) (S-1)"),
+       ("relative_density", "-", "D = V_h/(w_x w_y w_z): mesh volume over the octant cell volume (M-20); exactly 1 when the cell is filled"),
+       ("nominal_relative_density", "-", "D0 = V_p0/(8 w_x w_y w_z), V_p0 = 4πR_p0³/3 (can exceed 1)")]
+    + [(f"average_stress_{a}{a}", "Pa", f"σ_{a}{a} of (S-2), σ = (1/V) Σ F_i ⊗ r_i over the six faces: −2 force_{a} w_{a}/V")
+       for a in _AXES]
+    + [("pressure", "Pa", "P = −tr σ/3 of (S-2)/(S-3), compression positive"),
+       ("kinetic_energy", "J", "kinetic energy ½ m v^(n−½)·v^(n+½) × 8"),
+       ("elastic_energy", "J", "stored elastic energy Σ V0 W × 8"),
+       ("hourglass_energy", "J", "hourglass energy Σ W_hg × 8"),
+       ("plastic_dissipation", "J", "plastic work Σ V0 σy ε̄p × 8"),
+       ("internal_energy", "J", "elastic_energy + plastic_dissipation (work of the stresses, hourglass excluded)"),
+       ("damping_dissipation", "J", "work of the mass-proportional damping × 8"),
+       ("external_work", "J", "work of the walls on the particle × 8"),
+       ("kinetic_to_internal", "-", "kinetic_energy / internal_energy (0 while internal_energy = 0)"),
+       ("hourglass_to_internal", "-", "hourglass_energy / internal_energy (0 while internal_energy = 0)"),
+       ("energy_balance_error", "-", "[W_ext − (E_kin + E_el + E_hg + D_p + D_damp)] / W_ext"),
+       ("min_scaled_jacobian", "-", "smallest corner scaled Jacobian of any element (≤ 0: inverted)")]
+)
+COLUMNS = tuple(name for name, _, _ in COLUMN_DOCS)
+
+KINDS = ("hydrostatic", "triaxial")
+# Chosen from validation/study_fem_rate.py (see validation/data/fem/README.md).
+DEFAULT_LOADING_PERIODS = 30.0
+DEFAULT_DAMPING = 0.05
+DEFAULT_RAMP_PERIODS = 2.0
+
+
+class Scene:
+    """One particle between three walls driven at constant rates (module docstring).
+
+    Parameters
+    ----------
+    material : Material
+        Particle material.
+    mesh : OctantMesh
+        Octant of the particle, radius R_p0 = ``mesh.radius``.
+    rates : sequence of 3 floats
+        Relative wall speeds (≥ 0, largest > 0); normalised so that the largest is 1.
+    to : float
+        Final position of the fastest wall over R_p0, in (0.5, 1).
+    start : float or sequence of 3 floats
+        Initial wall positions over R_p0 (≥ 1; default 1, touching the poles). A wall of rate 0
+        beyond 1 never touches: ``rates=(0, 0, 1), start=(2, 2, 1)`` squeezes the particle
+        between two plates only.
+    loading_periods : float
+        Loading time in fundamental periods T₁ (``Material.fundamental_period``), > 0.
+    damping : float
+        Damping ratio ξ while loading, in [0, 1].
+    hold_periods : float
+        Length of a hold (damping ratio 1) after loading, in T₁ (0: none).
+    ramp_periods : float
+        Duration of the ramp-up from rest at the start, in T₁ (0: constant rates from t = 0),
+        less than ``loading_periods``.
+    outputs : int
+        History rows after the first (evenly spaced in time, hence in wall position while loading).
+    stabilisation, time_step_safety
+        Passed to :class:`Simulation`.
+    kind : {"hydrostatic", "triaxial"}
+        Name recorded in ``run.json``.
+    """
+
+    def __init__(
+        self, material, mesh, rates, to, loading_periods=DEFAULT_LOADING_PERIODS,
+        damping=DEFAULT_DAMPING, hold_periods=0.0, outputs=440, stabilisation="gamma",
+        time_step_safety=0.85, kind="triaxial", start=1.0, ramp_periods=DEFAULT_RAMP_PERIODS,
+    ):
+        if not isinstance(material, Material):
+            raise ValueError(f"material must be a Material, got {type(material).__name__}")
+        if not isinstance(mesh, OctantMesh):
+            raise ValueError(f"mesh must be an OctantMesh, got {type(mesh).__name__}")
+        rates = np.array([checks.non_negative(f"rates[{k}]", r) for k, r in enumerate(np.broadcast_to(rates, 3))])
+        if not rates.max() > 0.0:
+            raise ValueError(f"rates must have a positive entry, got {rates.tolist()}")
+        self.material, self.mesh, self.kind = material, mesh, checks.choice("kind", kind, KINDS)
+        self.rates = rates / rates.max()
+        self.start = np.array([checks.in_range(f"start[{k}]", w, 1.0, None, low_open=False)
+                               for k, w in enumerate(np.broadcast_to(start, 3))])
+        fastest = int(np.argmax(self.rates))
+        self.to = checks.in_range("to", to, 0.5, self.start[fastest])
+        self.loading_periods = checks.positive("loading_periods", loading_periods)
+        self.damping = checks.in_range("damping", damping, 0.0, 1.0, low_open=False, high_open=False)
+        self.hold_periods = checks.non_negative("hold_periods", hold_periods)
+        self.ramp_periods = checks.in_range("ramp_periods", ramp_periods, 0.0, self.loading_periods, low_open=False)
+        self.outputs = checks.integer("outputs", outputs, low=1)
+        self.stabilisation = stabilisation
+        self.time_step_safety = time_step_safety
+        self.period = material.fundamental_period(mesh.radius)
+        radius, duration = mesh.radius, self.loading_periods * self.period
+        ramp = self.ramp_periods * self.period
+        speed = -self.rates * (self.start[fastest] - self.to) * radius / (duration - 0.5 * ramp)
+        walls = WallSchedule(start=self.start * radius)
+        if ramp > 0.0:
+            walls = walls.move(duration=ramp, rates=0.5 * speed, damping=self.damping, profile="ramp")
+        walls = walls.move(duration=duration - ramp, to=walls.end + speed * (duration - ramp), damping=self.damping)
+        if self.hold_periods > 0.0:
+            walls = walls.hold(duration=self.hold_periods * self.period, damping=1.0)
+        self.walls = walls
+
+    # -- construction from and to run.json ------------------------------------------------------
+
+    def parameters(self):
+        """Every parameter of the scene, JSON-ready (``run.json``; :meth:`from_parameters` inverts it)."""
+        m = self.material
+        return {
+            "kind": self.kind,
+            "material": {"E": m.E, "nu": m.nu, "yield_stress": m.yield_stress, "density": m.density,
+                         "volumetric": m.volumetric},
+            "mesh": {"radius": self.mesh.radius, "n": self.mesh.n, "m": self.mesh.m,
+                     "elements": self.mesh.n_elements},
+            "rates": self.rates.tolist(), "start": self.start.tolist(), "to": self.to, "loading_periods": self.loading_periods,
+            "damping": self.damping, "hold_periods": self.hold_periods, "outputs": self.outputs,
+            "ramp_periods": self.ramp_periods,
+            "stabilisation": self.stabilisation, "time_step_safety": self.time_step_safety,
+            "fundamental_period": self.period,
+            "loading_time": self.loading_periods * self.period,
+            "initial_volume_discrete": 8.0 * self.mesh.volume(),
+            "volume_normalisation": (4.0 * math.pi * self.mesh.radius**3 / 3.0) / (8.0 * self.mesh.volume()),
+        }
+
+    @classmethod
+    def from_parameters(cls, parameters):
+        """The scene of a :meth:`parameters` record (mesh rebuilt by :func:`octant_mesh`)."""
+        p = parameters
+        material = Material(**p["material"])
+        mesh = octant_mesh(radius=p["mesh"]["radius"], n=p["mesh"]["n"], m=p["mesh"]["m"])
+        return cls(
+            material, mesh, p["rates"], p["to"], loading_periods=p["loading_periods"],
+            damping=p["damping"], hold_periods=p["hold_periods"], outputs=p["outputs"],
+            stabilisation=p["stabilisation"], time_step_safety=p["time_step_safety"], kind=p["kind"],
+            start=p["start"], ramp_periods=p["ramp_periods"],
+        )
+
+    @classmethod
+    def from_run(cls, directory):
+        """The scene recorded in ``directory/run.json``, and the run options (``frames``) as a dict."""
+        record = io.read_run_json(directory)["parameters"]
+        return cls.from_parameters(record["scene"]), record["options"]
+
+    def simulation(self):
+        """A fresh :class:`Simulation` of the scene."""
+        return Simulation(
+            self.mesh, self.material, self.walls, stabilisation=self.stabilisation,
+            time_step_safety=self.time_step_safety,
+        )
+
+    # -- running --------------------------------------------------------------------------------
+
+    def run(self, out=None, frames=0, resume=False, progress=None, checkpoint_interval=120.0):
+        """Run the scene and return its history as a dict of float64 arrays (:data:`COLUMNS`).
+
+        Parameters
+        ----------
+        out : path, optional
+            Run directory (a temporary one, deleted afterwards, if omitted).
+        frames : int
+            Number of ``.vtu`` frames, evenly spaced over the rows, the first (t = 0) and the last
+            included (0: none; meshio stays unimported).
+        resume : bool
+            Continue the run in ``out`` from its last checkpoint (``run.json`` must match).
+        progress : bool, optional
+            Progress bar (default: :func:`densecontact.progress.progress_enabled`).
+        checkpoint_interval : float
+            Wall-clock seconds between checkpoints (> 0).
+
+        Raises
+        ------
+        DivergenceError
+            When the simulation detects divergence; the history so far is kept.
+        """
+        frames = checks.integer("frames", frames, low=0, high=self.outputs + 1)
+        checkpoint_interval = checks.positive("checkpoint_interval", checkpoint_interval)
+        if out is None:
+            if resume:
+                raise ValueError("resume=True needs the run directory out")
+            with tempfile.TemporaryDirectory(prefix="fem_reference-") as directory:
+                return _Run(self, Path(directory), frames, False, checkpoint_interval).execute(progress)
+        return _Run(self, Path(out), frames, resume, checkpoint_interval).execute(progress)
+
+
+def hydrostatic(material, mesh, to=0.78, **options):
+    """Hydrostatic compression: the three walls at equal rates to ``to``·R_p0 (see :class:`Scene`)."""
+    return Scene(material, mesh, (1.0, 1.0, 1.0), to, kind="hydrostatic", **options)
+
+
+def triaxial(material, mesh, rates, to=0.78, **options):
+    """Triaxial compression at relative wall ``rates`` until the fastest wall reaches ``to``·R_p0.
+
+    ``rates=(1, 0, 0)`` is closed-die uniaxial compression (lateral walls held at first contact);
+    with ``start=(1, 2, 2)`` it is compression between two plates (see :class:`Scene`).
+    """
+    return Scene(material, mesh, rates, to, kind="triaxial", **options)
+
+
+class _Run:
+    """The loop of :meth:`Scene.run`: outputs, history rows, frames and checkpoints."""
+
+    def __init__(self, scene, directory, frames, resume, checkpoint_interval):
+        self.scene, self.directory = scene, directory
+        self.checkpoint_path = directory / "checkpoint.npz"
+        self.checkpoint_interval = checkpoint_interval
+        self.sim = scene.simulation()
+        self.surface = ContactSurface(scene.mesh.points, scene.mesh.cells, scene.mesh.radius)
+        self.initial_volume = scene.mesh.volume()
+        record = {"scene": scene.parameters(), "options": {"frames": frames}}
+        # frames evenly spaced over the rows 0 … outputs, the first and the last included
+        self.frame_rows = {round(j * scene.outputs / max(frames - 1, 1)) for j in range(frames)}
+        if frames == 1:
+            self.frame_rows = {scene.outputs}
+        self.elapsed = 0.0
+        if resume:
+            self._resume(record)
+        else:
+            if (directory / "history.csv").exists():
+                raise ValueError(f"out={str(directory)!r} already holds a run; resume it or pick a new directory")
+            io.write_run_json(directory, f"fem_reference.{scene.kind}", record)
+            self.history = io.History(directory, COLUMNS)
+            self.frames = FrameWriter(directory) if frames else None
+            self.history.append(self._row(self._initial_output()))
+            self._maybe_frame(0, 0.0)
+            self.next_output = 1
+
+    def _resume(self, record):
+        saved = io.read_run_json(self.directory)["parameters"]
+        if saved != json.loads(json.dumps(record)):
+            raise ValueError(f"cannot resume {self.directory}: its run.json describes another scene or options")
+        self.history = io.History(self.directory, COLUMNS, resume=True)
+        if not self.checkpoint_path.exists():  # killed before the first checkpoint: start over
+            self.history.truncate(0)
+            self.frames = FrameWriter(self.directory) if self.frame_rows else None
+            self.history.append(self._row(self._initial_output()))
+            self._maybe_frame(0, 0.0)
+            self.next_output = 1
+            return
+        state = io.load_npz(self.checkpoint_path)
+        self.sim.load_state(state)
+        self.sim.min_scaled_jacobian = float(state["min_scaled_jacobian"])
+        self.history.truncate(int(state["rows"]))
+        self.next_output = int(state["next_output"])
+        self.elapsed = float(state["elapsed"])
+        self.frames = FrameWriter(self.directory, state["frame_times"]) if self.frame_rows else None
+
+    def execute(self, progress):
+        scene, sim = self.scene, self.sim
+        end = scene.walls.duration
+        bar = progress_bar(scene.outputs, f"fem_reference {scene.kind}", unit="output", enabled=progress)
+        bar.update(self.next_output - 1)
+        started = last_checkpoint = wall_clock.perf_counter()
+        status = "interrupted"
+        try:
+            while self.next_output <= scene.outputs:
+                target = end * self.next_output / scene.outputs
+                steps = max(1, math.ceil((target - sim.time) / sim.planned_time_step() - 1e-9))
+                output = sim.advance(steps)
+                row = self._row(output)
+                self.history.append(row)
+                self._maybe_frame(self.next_output, output.time)
+                self.next_output += 1
+                bar.update(1)
+                bar.set_postfix(rho=f"{row['relative_position_x']:.4f}", F=f"{row['force_x']:.4g} N")
+                now = wall_clock.perf_counter()
+                if now - last_checkpoint >= self.checkpoint_interval:
+                    self._checkpoint(self.elapsed + now - started)
+                    last_checkpoint = now
+            status = "finished"
+            self._checkpoint(self.elapsed + wall_clock.perf_counter() - started)
+        except Exception as error:  # DivergenceError and anything else: keep what was written
+            status = f"failed: {error}"
+            raise
+        finally:
+            bar.close()
+            self.history.save()
+            io.atomic_write_json(self.directory / "outcome.json", {
+                "status": status, "steps": sim.step, "rows": len(self.history),
+                "wall_time_seconds": self.elapsed + wall_clock.perf_counter() - started,
+            })
+        return self.history.as_arrays()
+
+    def _checkpoint(self, elapsed):
+        self.history.save()
+        frame_times = np.array(self.frames.times if self.frames else [], dtype=np.float64)
+        io.atomic_savez(
+            self.checkpoint_path, **self.sim.state(), rows=np.array(len(self.history)),
+            next_output=np.array(self.next_output), elapsed=np.array(elapsed),
+            frame_times=frame_times, min_scaled_jacobian=np.array(self.sim.min_scaled_jacobian),
+        )
+
+    def _maybe_frame(self, index, time):
+        if self.frames is not None and index in self.frame_rows:
+            self.frames.write(self.sim, time)
+
+    def _initial_output(self):
+        zero = np.zeros(3)
+        return Output(
+            step=0, time=0.0, time_step=self.sim.planned_time_step(),
+            wall_position=self.scene.walls.start, wall_force=zero, symmetry_reaction=zero,
+            contact_nodes=zero, volume=self.initial_volume, kinetic_energy=0.0, elastic_energy=0.0,
+            hourglass_energy=0.0, plastic_dissipation=0.0, damping_dissipation=0.0,
+            external_work=0.0, internal_work=0.0, initial_kinetic_energy=0.0,
+        )
+
+    def _row(self, output):
+        """One history row (full-particle values) from an Output and the current contact state."""
+        sim, radius = self.sim, self.scene.mesh.radius
+        walls = output.wall_position
+        area, tributary = self.surface.areas(sim.displacement, sim.contact, sim.walls.position(sim.time))
+        ratio = output.volume / self.initial_volume
+        volume = ratio * 4.0 * math.pi * radius**3 / 3.0
+        equivalent_radius = radius * ratio ** (1.0 / 3.0)
+        force = 4.0 * output.wall_force
+        stress = -2.0 * force * walls / volume
+        internal = 8.0 * (output.elastic_energy + output.plastic_dissipation)
+        row = {
+            "time": output.time, "step": output.step, "time_step": output.time_step,
+            "volume": volume, "volume_ratio": ratio, "equivalent_radius": equivalent_radius,
+            "relative_density": output.volume / walls.prod(),
+            "nominal_relative_density": (4.0 * math.pi * radius**3 / 3.0) / (8.0 * walls.prod()),
+            "pressure": -stress.sum() / 3.0,
+            "kinetic_energy": 8.0 * output.kinetic_energy,
+            "elastic_energy": 8.0 * output.elastic_energy,
+            "hourglass_energy": 8.0 * output.hourglass_energy,
+            "plastic_dissipation": 8.0 * output.plastic_dissipation,
+            "internal_energy": internal,
+            "damping_dissipation": 8.0 * output.damping_dissipation,
+            "external_work": 8.0 * output.external_work,
+            "kinetic_to_internal": 8.0 * output.kinetic_energy / internal if internal > 0 else 0.0,
+            "hourglass_to_internal": 8.0 * output.hourglass_energy / internal if internal > 0 else 0.0,
+            "energy_balance_error": output.energy_balance_error,
+            "min_scaled_jacobian": sim.min_scaled_jacobian if output.step else float(
+                sim.mesh.scaled_jacobians().min()),
+        }
+        for k, a in enumerate(_AXES):
+            row[f"wall_position_{a}"] = walls[k]
+            row[f"relative_position_{a}"] = walls[k] / radius
+            row[f"scaled_position_{a}"] = walls[k] / equivalent_radius
+            row[f"force_{a}"] = force[k]
+            row[f"reaction_{a}"] = 4.0 * output.symmetry_reaction[k]
+            row[f"area_{a}"] = 4.0 * area[k]
+            row[f"tributary_area_{a}"] = 4.0 * tributary[k]
+            row[f"contact_nodes_{a}"] = output.contact_nodes[k]
+            row[f"average_stress_{a}{a}"] = stress[k]
+        return row

@@ -1,0 +1,124 @@
+"""Stiff and extreme cases of fem_reference, one table row each: passed, or detected and reported.
+
+1. ν = 0.49 with E/σy = 50 and 100 (σy = 200, 100 MPa), hydrostatic to ρ = 0.78: hourglass energy
+   below 5 % of the internal energy at the end, no inverted element (smallest scaled Jacobian over
+   the run > 0), a smooth wall force, KE/internal energy small. Smoothness, over ρ ∈ [0.78, 0.98]
+   (rows Δρ ≈ 0.0005 apart): the *drop*, the largest fall of F below its running maximum (a
+   loading curve that rings falls back; a smooth one never does), and the *roughness*, the largest
+   relative deviation of F from a centred least-squares quadratic in ρ through 9 rows, where
+   D < 0.99 (the onset of the bulk branch is a genuine kink). Measured: drop 0 and roughness
+   0.6–1.1 % for ν = 0.3 and 0.45 (n = 12–24; the roughness is the steps of nodes entering
+   contact); for ν = 0.49 loaded too fast (15 T₁ at n = 12, 10 T₁ at n = 8) drop 3–12 % and
+   roughness 4–7 %. "Smooth" is drop < 1 % and roughness < 2 %.
+2. Past full density (bulk branch): ν = 0.3, σy = 100 MPa to ρ = 0.74. Once the cell is filled
+   (D = V_h/w³ → 1) the pressure must follow the bulk law of the volumetric function,
+   P ≈ κ(1 − V/V_p0) (S-4) for ``quadratic``; printed: D at the end and P/[κ(1 − V/V_p0)].
+3. A time step above the stable one: the constructor refuses safety > 1, and a step forced to
+   2× the estimate (past the check) is caught as a DivergenceError with its step and time.
+
+Runs are kept in ``--runs`` (the dataset's runs are reused when their names match).
+
+    nice -n 15 python validation/stiff_cases_fem.py [--n 24 --yield-stress 200e6,100e6 --runs /work/runs/fem]
+"""
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from densecontact import DivergenceError, io
+from fem_reference import Material, Simulation, hydrostatic, octant_mesh
+
+RADIUS = 0.5e-3
+
+
+def smoothness(history, window=9):
+    """(drop, roughness) of force_x over ρ ∈ [0.78, 0.98] (module docstring)."""
+    rho, force, density = history["relative_position_x"], history["force_x"], history["relative_density"]
+    inside = (rho >= 0.78) & (rho <= 0.98)
+    running = np.maximum.accumulate(force)
+    drop = float(((running - force)[inside] / running[inside]).max())
+    half, roughness = window // 2, 0.0
+    for i in range(half, len(rho) - half):
+        if not inside[i] or density[i] > 0.99 or force[i] <= 0.0:
+            continue
+        x, y = rho[i - half:i + half + 1] - rho[i], force[i - half:i + half + 1]
+        fit = np.polyval(np.polyfit(x, y, 2), 0.0)
+        roughness = max(roughness, abs(force[i] - fit) / force[i])
+    return drop, roughness
+
+
+def run(runs, name, material, n, to):
+    directory = Path(runs) / f"{name}_n{n}"
+    outcome = directory / "outcome.json"
+    if outcome.exists() and json.loads(outcome.read_text())["status"] == "finished":
+        return io.read_history(directory)
+    if Path(f"{directory}.claim").exists():  # a dataset worker owns it (runs/fem/worker.sh)
+        raise SystemExit(f"{directory} is being run by the dataset queue; rerun when it has finished")
+    scene = hydrostatic(material, octant_mesh(radius=RADIUS, n=n, m=max(1, round(2 * n / 3))), to=to)
+    return scene.run(out=directory, resume=(directory / "history.csv").exists(), progress=False)
+
+
+def stiff_rows(runs, n, yield_stresses=(200e6, 100e6)):
+    print("case                          E/σy  hg/IE end  min scaled J  KE/IE max  drop    roughness  F(0.78) [N]  verdict")
+    for sy in yield_stresses:
+        material = Material(E=10e9, nu=0.49, yield_stress=sy)
+        h = run(runs, f"hydrostatic_nu0.49_sy{sy / 1e6:g}", material, n, 0.78)
+        inside = (h["relative_position_x"] >= 0.78) & (h["relative_position_x"] <= 0.98)
+        hg, jac = h["hourglass_to_internal"][-1], h["min_scaled_jacobian"].min()
+        ke, (drop, rough) = h["kinetic_to_internal"][inside].max(), smoothness(h)
+        ok = hg < 0.05 and jac > 0 and drop < 0.01 and rough < 0.02
+        print(f"ν=0.49 σy={sy / 1e6:g} MPa n={n:<10d} {10e9 / sy:5.0f}  {hg:8.2%}   {jac:10.3f}    "
+              f"{ke:.2e}   {drop:5.2%}   {rough:6.2%}    {h['force_x'][-1]:10.1f}   {'passed' if ok else 'FAILED'}")
+
+
+def bulk_row(runs, n):
+    material = Material(E=10e9, nu=0.3, yield_stress=100e6)
+    h = run(runs, "bulk_nu0.30_sy100_to0.74", material, n, 0.74)
+    bulk = material.bulk_modulus * (1.0 - h["volume_ratio"][-1])
+    ratio = h["pressure"][-1] / bulk
+    dense = h["relative_density"][-1]
+    print(f"past full density ν=0.3 σy=100 MPa n={n} to ρ=0.74: D = {dense:.5f}, P = {h['pressure'][-1] / 1e6:.1f} MPa, "
+          f"κ(1 − V/V_p0) = {bulk / 1e6:.1f} MPa, ratio {ratio:.3f}, min scaled J {h['min_scaled_jacobian'].min():.3f}, "
+          f"hg/IE {h['hourglass_to_internal'][-1]:.2%}")
+
+
+def time_step_rows():
+    mesh = octant_mesh(radius=RADIUS, n=6, m=4)
+    material = Material(E=10e9, nu=0.49, yield_stress=100e6)
+    walls = hydrostatic(material, mesh, to=0.78).walls
+    try:
+        Simulation(mesh, material, walls, time_step_safety=1.5)
+        print("time step safety 1.5: NOT refused")
+    except ValueError as error:
+        print(f"time step safety 1.5 at construction: refused ({error})")
+    sim = Simulation(mesh, material, walls)
+    sim.time_step_safety = 2.0  # past the check, as if the stable-step estimate were 2× too large
+    try:
+        for _ in range(200):
+            sim.advance(20)
+        print("time step 2× the estimate: NOT caught")
+    except DivergenceError as error:
+        print(f"time step 2× the estimate: caught ({error})")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=24)
+    parser.add_argument("--bulk-n", type=int, default=12)
+    parser.add_argument("--yield-stress", default="200e6,100e6", help="σy of the ν = 0.49 rows [Pa]")
+    parser.add_argument("--runs", default="/work/runs/fem")
+    args = parser.parse_args()
+    print(f"load average {os.getloadavg()}")
+    start = time.perf_counter()
+    stiff_rows(args.runs, args.n, [float(v) for v in args.yield_stress.split(",")])
+    bulk_row(args.runs, args.bulk_n)
+    time_step_rows()
+    print(f"wall time {time.perf_counter() - start:.0f} s; load average {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,422 @@
+"""The FEM reference dataset: its runs, the convergence study at n = 12, 16, 24, and the CSVs.
+
+Cases (E = 10 GPa, R_p0 = 0.5 mm): the paper's eight hydrostatic cases ν ∈ {0.3, 0.4, 0.45, 0.49}
+× σy ∈ {100, 200} MPa to ρ = 0.78 at n = 12, 16 and 24 (m = round(2n/3)); triaxial paths (closed
+die 1:0:0, 1:0.5:0.5, 1:1:0.5) for ν = 0.3, σy = 100 MPa; a rigid-plastic check with E/σy = 1000
+(σy = 10 MPa), hydrostatic and between two plates.
+
+``commands`` prints one ``python -m fem_reference …`` line per run (run them with ``nice -n 15``;
+each is resumable with ``--resume DIR``). ``extract`` reads the finished runs and
+
+- prints, per hydrostatic case and at selected ρ, the force, contact area and R_eq at each level,
+  the Richardson value f* and the observed order p solved from the three levels (refinement ratios
+  4/3 and 3/2 differ, so p is the root of (h1^p − h2^p)/(h2^p − h3^p) = (f2 − f1)/(f3 − f2)), and
+  the error estimate |f3 − f*|/|f*| of the finest level;
+- writes ``validation/data/fem/``: one CSV per case at the finest level available (every second
+  history row, Δρ = 0.001), ``convergence_<case>.csv`` (the levels, f*, p and error at every ρ),
+  and ``index.csv`` (file, case, level, command, wall time, steps).
+
+    python validation/study_fem_dataset.py commands [--runs /work/runs/fem]
+    python validation/study_fem_dataset.py extract  [--runs /work/runs/fem]
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import brentq
+
+from densecontact import io
+
+DATA = Path(__file__).resolve().parent / "data" / "fem"
+LEVELS = (12, 16, 24)
+HYDROSTATIC = [(nu, sy) for nu in (0.3, 0.4, 0.45, 0.49) for sy in (100, 200)]
+TRIAXIAL = {"closed_die": "1,0,0", "1-0.5-0.5": "1,0.5,0.5", "1-1-0.5": "1,1,0.5"}
+QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
+PLATES = "rigid_plastic_plates_nu0.30_sy10"
+SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
+TABLE_RHO = (0.98, 0.95, 0.90, 0.85, 0.82, 0.81, 0.80, 0.79, 0.78)
+
+
+def case_name(nu, sy):
+    return f"hydrostatic_nu{nu:.2f}_sy{sy:g}"
+
+
+def plan():
+    """(case, level, arguments) of every run of the dataset."""
+    runs = []
+    for nu, sy in HYDROSTATIC:
+        for n in LEVELS:
+            runs.append((case_name(nu, sy), n, f"hydrostatic --nu {nu} --yield-stress {sy}e6 --n {n} --to 0.78"))
+    for name, rates in TRIAXIAL.items():
+        to = 0.6 if name == "closed_die" else 0.78
+        runs.append((f"triaxial_{name}_nu0.30_sy100", 16,
+                     f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 --to {to}"))
+    runs.append(("rigid_plastic_hydrostatic_nu0.30_sy10", 16,
+                 "hydrostatic --nu 0.3 --yield-stress 10e6 --n 16 --to 0.78"))
+    runs.append((PLATES, 24,  # n = 24: the contact patch is small at first
+                 "triaxial --rates 0,0,1 --start 2,2,1 --nu 0.3 --yield-stress 10e6 --n 24 --to 0.9"))
+    return runs
+
+
+def command(runs, case, n, arguments):
+    return f"nice -n 15 python -m fem_reference {arguments} --out {Path(runs) / f'{case}_n{n}'}"
+
+
+def finished(directory):
+    outcome = Path(directory) / "outcome.json"
+    return outcome.exists() and json.loads(outcome.read_text())["status"] == "finished"
+
+
+def observed_order(f1, f2, f3, h=(1 / 12, 1 / 16, 1 / 24)):
+    """Order p ∈ [0.5, 6] of f(h) = f* + C h^p through three levels, else NaN (not monotone, or
+    not in the asymptotic range)."""
+    e21, e32 = f2 - f1, f3 - f2
+    if e32 == 0.0 or e21 / e32 <= 0.0:
+        return math.nan
+    ratio = e21 / e32
+
+    def residual(p):
+        return (h[0] ** p - h[1] ** p) / (h[1] ** p - h[2] ** p) - ratio
+
+    try:  # orders outside [0.5, 6] say the levels are not in the asymptotic range
+        return brentq(residual, 0.5, 6.0)
+    except ValueError:
+        return math.nan
+
+
+def richardson(f1, f2, f3, h=(1 / 12, 1 / 16, 1 / 24)):
+    """(f*, p, |f3 − f*|/|f*|); where p is undefined, f* = f3 and the error is 2|f3 − f2|/|f3| (p = 1)."""
+    p = observed_order(f1, f2, f3, h)
+    if math.isnan(p):
+        return f3, p, 2.0 * abs(f3 - f2) / abs(f3) if f3 else math.nan
+    extrapolated = f3 + (f3 - f2) * h[2] ** p / (h[1] ** p - h[2] ** p)
+    return extrapolated, p, abs(f3 - extrapolated) / abs(extrapolated)
+
+
+def rows_every(history, stride=2):
+    return {name: values[::stride] for name, values in history.items()}
+
+
+def write_csv(path, columns):
+    names = list(columns)
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(names)
+        for row in zip(*(columns[name] for name in names)):
+            writer.writerow([f"{v:.9g}" for v in row])
+
+
+def extract(runs):
+    DATA.mkdir(parents=True, exist_ok=True)
+    index = []
+    for case, n, arguments in plan():
+        directory = Path(runs) / f"{case}_n{n}"
+        if not finished(directory):
+            continue
+        outcome = json.loads((directory / "outcome.json").read_text())
+        index.append({"case": case, "n": n, "command": command("RUNS", case, n, arguments).replace("RUNS/", "/work/runs/fem/"),
+                      "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"]})
+    finest = {}
+    for entry in index:
+        if entry["n"] >= finest.get(entry["case"], {"n": 0})["n"]:
+            finest[entry["case"]] = entry
+    for case, entry in finest.items():
+        history = io.read_history(Path(runs) / f"{case}_n{entry['n']}")
+        entry["file"] = f"{case}.csv"
+        write_csv(DATA / entry["file"], rows_every(history))
+    report = []
+    for nu, sy in HYDROSTATIC:
+        report += convergence_table(runs, nu, sy)
+    report += triaxial_summary(runs)
+    report += rigid_plastic_summary(runs)
+    report += area_revision_check(runs)
+    print("\n".join(report))
+    with open(DATA / "index.csv", "w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds", "steps", "command"])
+        writer.writeheader()
+        for entry in index:
+            writer.writerow({"file": entry.get("file", ""), **entry})
+    write_readme(index, report)
+    print(f"wrote {len(finest)} case files, index.csv and README.md to {DATA}")
+
+
+README_HEAD = """# FEM reference dataset (fem_reference, issue 4)
+
+Single-particle wall-compression histories from `fem_reference`: the paper's eight hydrostatic
+cases, triaxial paths and a rigid-plastic check. E = 10 GPa, R_p0 = 0.5 mm, compressible
+neo-Hookean (`quadratic`: p = κ(1 − J), Eq. S-4) with von Mises plasticity on the Kirchhoff
+stress, no hardening; one-point hexahedra with the EAS-derived hourglass stiffness and the
+Flanagan–Belytschko γ vectors; octant mesh `octant_mesh(n, m = round(2n/3))`. The walls start at
+rest touching the poles, ramp up over 2 T₁ and then move at constant rates; the fastest wall
+reaches `to`·R_p0 after 30 fundamental periods T₁ (`validation/study_fem_rate.py` chose this),
+mass-proportional damping ξ = 0.05 of the fundamental mode.
+
+**Every value is for the full particle** (the octant's force and contact area × 4, its volume and
+energies × 8), SI units. Each CSV holds every second history row: rows are evenly spaced in
+time, so after the ramp (ρ > 0.9924, the first ~15 rows) they are evenly spaced in the fastest
+wall's position, Δρ = 0.00103. Row 0 is the undeformed state. The same rows (same ρ to 1e-6) at
+every mesh level, so levels compare row by row.
+
+Conventions the comparison with the contact law needs:
+- ρ = `relative_position_x` = w_x/R_p0 and r̄ = `scaled_position_x` = w_x/R_eq, with
+  R_eq = (3V/4π)^(1/3) and V the mesh volume normalised by its **discrete initial value**
+  (so R_eq = R_p0 and V = 4πR_p0³/3 at t = 0; the discrete volume of the mesh is in `run.json`:
+  `initial_volume_discrete`, and `volume_normalisation` = (4πR_p0³/3)/that).
+- `force_x` is the compressive force on one face (−Σ internal force over the nodes in contact);
+  `reaction_x` is the symmetry-plane reaction (equal to it in equilibrium).
+- `area_x`: contact area with an interpolated boundary (polygons through the contact nodes and
+  the point where the free surface continued from the first free node meets the wall);
+  `tributary_area_x`: nodal tributary area. On a discrete truncated sphere at n = 24 they bracket
+  the exact quarter disc, +0.6 … +1.9 % and −0.7 … −1.4 % (`tests/test_fem_reference_scenes.py`).
+- `relative_density` = V_h/(w_x w_y w_z) (mesh volume over cell; exactly 1 when the cell is filled);
+  `nominal_relative_density` = V_p0/(8 w_x w_y w_z).
+- `average_stress_xx` = −2 force_x w_x / V (Eq. S-2, tension positive); `pressure` = −tr σ/3 (S-3).
+
+## Loading rate
+
+`nice -n 15 python validation/study_fem_rate.py --n 12` compares wall forces at equal ρ over ρ ∈ [0.78, 0.98] when the
+loading time is doubled (ξ = 0.05, ramp 2 T₁):
+
+| mesh, case | P → 2P [T₁] | max \|ΔF\|/F | median | where the max is | max KE/IE at P |
+|---|---|---|---|---|---|
+| n = 12, ν = 0.3, σy = 100 MPa | 15 → 30 | 2.73 % | 0.92 % | ρ = 0.805 | 1.1e-2 |
+| n = 12, ν = 0.3, σy = 100 MPa | **30 → 60** | 1.03 % | **0.34 %** | ρ = 0.814 | 2.9e-3 |
+| n = 12, ν = 0.49, σy = 100 MPa | 15 → 30 | 11.3 % | 1.12 % | ρ = 0.804 | 1.8e-2 |
+| n = 12, ν = 0.49, σy = 100 MPa | **30 → 60** | 3.85 % | **0.38 %** | ρ = 0.804 | 4.0e-3 |
+| n = 8, ν = 0.49 (no ramp) | 20 → 40 | 5.26 % | 0.68 % | ρ = 0.807 | 6.7e-3 |
+| n = 8, ν = 0.49 (no ramp) | 40 → 80 | 2.18 % | 0.24 % | ρ = 0.811 | 1.7e-3 |
+
+The dataset uses 30 T₁. The median change meets the 0.5 % criterion; the maximum does not: it
+sits where the force turns steep near full density (ρ ≈ 0.80–0.82), where the curves of two
+loading times are shifted by Δρ ≤ 8·10⁻⁴ (ν = 0.3) and 1.0·10⁻³ (ν = 0.49) — a lag of the dynamic response of order the
+dilatational transit time, which halves with each doubling of the loading time. Near full density
+read the data with that position uncertainty. Lowering ξ to 0.01 or 0 did not reduce the largest
+change (n = 8, no ramp, 40 → 80 T₁: ν = 0.3 0.97 % / 1.02 % against 1.07 % at ξ = 0.05; ν = 0.49
+2.96 % / 3.36 % against 2.18 %): inertia, not damping, dominates it. (Those ξ runs,
+`/work/runs/fem/rate/rate_n8_*_xi0.01`, `…_xi0`, predate the ramp option; their forces equal those
+of `--ramp 0` runs, checked at ξ = 0.05.) Rows of the n = 8 table:
+`python validation/study_fem_rate.py --n 8 --ramp 0 --periods 10,20,40,80`.
+
+## Columns
+
+| column | unit | meaning |
+|---|---|---|
+"""
+
+
+def write_readme(index, report):
+    from fem_reference import COLUMN_DOCS
+
+    lines = [README_HEAD]
+    lines += [f"| `{name}` | {unit} | {meaning} |" for name, unit, meaning in COLUMN_DOCS]
+    lines += ["", "## Files", "",
+              "`<case>.csv`: the history at the finest level run (column n of the table below); "
+              "`convergence_<case>.csv`: force_x, area_x, tributary_area_x and equivalent_radius at "
+              "n = 12, 16, 24 (`<q>_n12` …), the Richardson value `<q>_extrapolated`, the observed "
+              "order `<q>_order` (NaN where the three levels are not monotone) and the error estimate "
+              "`<q>_error` = |q(24) − q*|/|q*| (2|q(24) − q(16)|/|q(24)| where the order is NaN); "
+              "where only n = 12 and 16 are finished, `convergence_<case>.csv` holds the two levels and "
+              "`<q>_difference` = |q(16) − q(12)|/|q(16)| instead (no Richardson value); "
+              "`index.csv`: this table.", "",
+              "Contact-area columns and code revisions: `fem_reference/surface.py` was last edited while "
+              "the dataset was running, so the runs started before that edit (marked `earlier surface.py` "
+              "in the check at the end of this file) computed `area_*` and `tributary_area_*` with the "
+              "previous revision. The check recomputes each run's final-row areas from its final checkpoint "
+              "with the current code; a difference of 0 there means the two revisions agree on that state "
+              "(the final state has faces partly in contact, so the interpolated-boundary code is exercised), "
+              "but earlier rows of those runs were not recomputed (that needs the displacement field of every "
+              "row, i.e. a rerun).", "",
+              "Regenerate a run with its command (it is resumable: `python -m fem_reference --resume DIR`), "
+              "then the files with `python validation/study_fem_dataset.py extract`, which also prints "
+              "the convergence tables. Wall times are on the shared 2-core machine (other jobs running, "
+              "niced, one numba thread), so they overstate the cost on a quiet machine.", "",
+              "| file | case | n | wall time [min] | steps | command |", "|---|---|---|---|---|---|"]
+    for entry in index:
+        lines.append(f"| {entry.get('file', '(level of convergence_…)')} | {entry['case']} | {entry['n']} | "
+                     f"{entry['wall_time_seconds'] / 60:.1f} | {entry['steps']} | `{entry['command']}` |")
+    lines += ["", "## Convergence and checks (as printed by `python validation/study_fem_dataset.py extract`)",
+              "", "```"] + report + ["```"]
+    (DATA / "README.md").write_text("\n".join(lines) + "\n")
+
+
+def convergence_table(runs, nu, sy):
+    case = case_name(nu, sy)
+    histories = {}
+    for n in LEVELS:
+        directory = Path(runs) / f"{case}_n{n}"
+        if finished(directory):
+            histories[n] = rows_every(io.read_history(directory))
+    if len(histories) < 3:
+        return two_level_table(case, histories)
+    rho = histories[LEVELS[-1]]["relative_position_x"]
+    table = {"relative_position_x": rho}
+    for name in QUANTITIES + ("force_x_smoothed",):
+        if name == "force_x_smoothed":
+            levels = [moving_average(histories[n]["force_x"]) for n in LEVELS]
+        else:
+            levels = [histories[n][name] for n in LEVELS]
+        for n, values in zip(LEVELS, levels):
+            table[f"{name}_n{n}"] = values
+        fits = np.array([richardson(*f) if f[2] != 0 else (0.0, math.nan, math.nan) for f in zip(*levels)])
+        table[f"{name}_extrapolated"], table[f"{name}_order"], table[f"{name}_error"] = fits.T
+    write_csv(DATA / f"convergence_{case}.csv", table)
+    out = [f"\n{case}: Richardson from n = {LEVELS} (error = |f(n=24) − f*|/|f*|; F̃: force averaged over 11 rows)"]
+    out.append("  ρ      F12 [N]   F16 [N]   F24 [N]   F* [N]    p     err F    err F̃   A24 [mm²]  p_A   err A    err R_eq")
+    for target in TABLE_RHO:
+        i = int(np.argmin(np.abs(rho - target)))
+        out.append(f"  {rho[i]:.3f}  " + "  ".join(f"{table[f'force_x_n{n}'][i]:8.3f}" for n in LEVELS)
+              + f"  {table['force_x_extrapolated'][i]:8.3f}  {table['force_x_order'][i]:4.2f}  "
+              f"{table['force_x_error'][i]:6.2%}  {table['force_x_smoothed_error'][i]:6.2%}   {table['area_x_n24'][i] * 1e6:8.4f}   "
+              f"{table['area_x_order'][i]:4.2f}  {table['area_x_error'][i]:6.2%}   "
+              f"{table['equivalent_radius_error'][i]:.1e}")
+    for low, high in ((0.78, 0.98), (0.78, 0.95)):
+        inside = (rho >= low) & (rho <= high)
+        for name in ("force_x", "force_x_smoothed", "area_x"):
+            out.append(f"  {name:17s} ρ ∈ [{low}, {high}]: error median {np.nanmedian(table[f'{name}_error'][inside]):.2%}, "
+                  f"max {np.nanmax(table[f'{name}_error'][inside]):.2%}; observed order median "
+                  f"{np.nanmedian(table[f'{name}_order'][inside]):.2f} "
+                  f"({np.isnan(table[f'{name}_order'][inside]).mean():.0%} of rows not monotone)")
+    return out
+
+
+def two_level_table(case, histories):
+    """Where only two levels are finished: ``convergence_<case>.csv`` with both levels and the
+    relative difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)| (no Richardson value)."""
+    out = [f"\n{case}: levels {sorted(histories)} finished; Richardson needs {LEVELS}"]
+    if len(histories) < 2:
+        return out
+    coarse, fine = sorted(histories)[:2]
+    rho = histories[fine]["relative_position_x"]
+    table = {"relative_position_x": rho}
+    for name in QUANTITIES:
+        table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
+    write_csv(DATA / f"convergence_{case}.csv", table)
+    out.append(f"  ρ      F{coarse} [N]   F{fine} [N]   |ΔF|/F   A{fine} [mm²]  |ΔA|/A")
+    for target in TABLE_RHO:
+        i = int(np.argmin(np.abs(rho - target)))
+        out.append(f"  {rho[i]:.3f}  {table[f'force_x_n{coarse}'][i]:8.3f}  {table[f'force_x_n{fine}'][i]:8.3f}  "
+                   f"{table['force_x_difference'][i]:6.2%}   {table[f'area_x_n{fine}'][i] * 1e6:8.4f}   "
+                   f"{table['area_x_difference'][i]:6.2%}")
+    inside = (rho >= 0.78) & (rho <= 0.98)
+    for name in ("force_x", "area_x"):
+        difference = table[f"{name}_difference"][inside]
+        out.append(f"  |{name}(n={fine}) − {name}(n={coarse})|/{name} over ρ ∈ [0.78, 0.98]: "
+                   f"median {np.nanmedian(difference):.2%}, max {np.nanmax(difference):.2%}")
+    return out
+
+
+def moving_average(values, window=SMOOTHING_ROWS):
+    """Centred moving average over ``window`` rows (shorter at the ends): the force curve without
+    the steps of nodes entering contact, whose timing differs from level to level."""
+    kernel = np.ones(window)
+    return np.convolve(values, kernel, "same") / np.convolve(np.ones_like(values), kernel, "same")
+
+
+def triaxial_summary(runs):
+    """Forces, areas and densities of the triaxial runs at selected positions of the fastest wall."""
+    out = []
+    for name in TRIAXIAL:
+        case = f"triaxial_{name}_nu0.30_sy100"
+        directory = Path(runs) / f"{case}_n16"
+        if not finished(directory):
+            continue
+        h = io.read_history(directory)
+        out.append(f"\n{case} (n = 16): forces on the x, y, z faces, interpolated areas, densities")
+        out.append("  ρ_x     ρ_y     ρ_z     F_x [N]   F_y [N]   F_z [N]   A_x [mm²] A_y [mm²] A_z [mm²]  D       D0")
+        rho = h["relative_position_x"]
+        for target in (0.95, 0.9, 0.85, 0.8, 0.78, 0.7, 0.6):
+            if target < rho.min() - 1e-3:
+                continue
+            i = int(np.argmin(np.abs(rho - target)))
+            out.append("  " + "  ".join(f"{h[f'relative_position_{a}'][i]:.4f}" for a in "xyz") + "  "
+                       + "  ".join(f"{h[f'force_{a}'][i]:8.2f}" for a in "xyz") + "  "
+                       + "  ".join(f"{h[f'area_{a}'][i] * 1e6:8.4f}" for a in "xyz")
+                       + f"  {h['relative_density'][i]:.4f}  {h['nominal_relative_density'][i]:.4f}")
+    return out
+
+
+def area_revision_check(runs):
+    """Recompute the final row's contact areas of every finished run from its final checkpoint with
+    the current ``fem_reference.surface`` code: the runs started before its last edit used an
+    earlier revision, and this shows whether their area columns still agree with it."""
+    from fem_reference import ContactSurface
+    from fem_reference.scenes import Scene
+
+    edited = os.path.getmtime(Path(__file__).resolve().parents[1] / "fem_reference" / "surface.py")
+    out = ["\ncontact areas of the final row recomputed from the final checkpoint with the current surface.py "
+           f"(last edited {_utc(edited)}):",
+           "  run                                        started   max |ΔA|/A over the 6 area columns"]
+    for case, n, _ in plan():
+        directory = Path(runs) / f"{case}_n{n}"
+        if not finished(directory) or not (directory / "checkpoint.npz").exists():
+            continue
+        scene, _ = Scene.from_run(directory)
+        sim = scene.simulation()
+        sim.load_state(io.load_npz(directory / "checkpoint.npz"))
+        surface = ContactSurface(scene.mesh.points, scene.mesh.cells, scene.mesh.radius)
+        areas = np.concatenate(surface.areas(sim.displacement, sim.contact, sim.walls.position(sim.time)))
+        last = io.read_history(directory)
+        stored = np.array([last[f"{kind}_{a}"][-1] for kind in ("area", "tributary_area") for a in "xyz"])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            difference = np.where(stored > 0, np.abs(4.0 * areas - stored) / stored, np.abs(4.0 * areas - stored))
+        started = os.path.getmtime(directory / "run.json")
+        flag = "  (earlier surface.py)" if started < edited else ""
+        out.append(f"  {directory.name:42s} {_utc(started)[11:19]}  {difference.max():.1e}{flag}")
+    return out
+
+
+def _utc(seconds):
+    return time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(seconds))
+
+
+def rigid_plastic_summary(runs, yield_stress=10e6):
+    """Mean contact pressure p = F/A over σy of the E/σy = 1000 runs (fem.md §6 item 7)."""
+    out = []
+    plates = Path(runs) / f"{PLATES}_n24"
+    if finished(plates):
+        h = io.read_history(plates)
+        radius = h["equivalent_radius"][0]
+        contact = np.sqrt(h["area_z"] / np.pi) / radius
+        out.append("\nrigid-plastic check, two plates, E/σy = 1000 (n = 24): Tabor plateau p/σy ≈ 2.8–3")
+        out.append("  a/R     δ/R      p/σy (interpolated A)   p/σy (tributary A)")
+        for target in (0.05, 0.1, 0.15, 0.2, 0.3, 0.4):
+            i = int(np.argmin(np.abs(contact - target)))
+            out.append(f"  {contact[i]:.3f}   {1 - h['relative_position_z'][i]:.4f}   "
+                  f"{h['force_z'][i] / h['area_z'][i] / yield_stress:8.3f}               "
+                  f"{h['force_z'][i] / h['tributary_area_z'][i] / yield_stress:8.3f}")
+    hydro = Path(runs) / "rigid_plastic_hydrostatic_nu0.30_sy10_n16"
+    if finished(hydro):
+        h = io.read_history(hydro)
+        out.append("\nrigid-plastic check, hydrostatic, E/σy = 1000 (n = 16)")
+        out.append("  ρ       r̄       F̄/σy = F/(R_eq² σy)   p/σy")
+        for target in TABLE_RHO:
+            i = int(np.argmin(np.abs(h["relative_position_x"] - target)))
+            out.append(f"  {h['relative_position_x'][i]:.3f}   {h['scaled_position_x'][i]:.4f}   "
+                  f"{h['force_x'][i] / h['equivalent_radius'][i] ** 2 / yield_stress:10.4f}          "
+                  f"{h['force_x'][i] / h['area_x'][i] / yield_stress:.3f}")
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("action", choices=("commands", "extract"))
+    parser.add_argument("--runs", default="/work/runs/fem")
+    args = parser.parse_args()
+    if args.action == "commands":
+        for case, n, arguments in plan():
+            print(command(args.runs, case, n, arguments))
+    else:
+        print(f"load average {os.getloadavg()}")
+        extract(args.runs)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+"""Loading-rate study of fem_reference: do the wall forces change when the loading time is doubled?
+
+Runs the hydrostatic scene to ρ = 0.78 with loading times P·T₁ (T₁ the fundamental period) for
+each P of ``--periods`` and each case, then prints, for every consecutive pair (P, 2P), the largest
+and the median relative change of the wall force |F_P − F_2P| / F_2P over ρ ∈ [0.78, 0.98] (rows
+at the same wall positions), the largest KE/internal-energy ratio and the largest relative
+difference between the wall force and the symmetry-plane reaction (inertia plus damping) at P.
+The quasi-static criterion of the issue is a change below 0.5 %. Runs are kept in ``--runs`` and
+reused, so the study can be interrupted and rerun.
+
+    nice -n 15 python validation/study_fem_rate.py [--n 12 --cases 0.3:100e6,0.49:100e6 --periods 15,30,60]
+"""
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from densecontact import io
+from fem_reference import Material, hydrostatic, octant_mesh
+from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
+
+RADIUS = 0.5e-3
+MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
+RANGE = (0.78, 0.98)
+
+
+def run_case(runs, n, nu, yield_stress, periods, damping, ramp):
+    directory = Path(runs) / f"rate_n{n}_nu{nu:g}_sy{yield_stress / 1e6:g}_P{periods:g}_xi{damping:g}_ramp{ramp:g}"
+    outcome = directory / "outcome.json"
+    if outcome.exists() and "finished" in outcome.read_text():
+        return io.read_history(directory), None
+    material = Material(E=10e9, nu=nu, yield_stress=yield_stress)
+    scene = hydrostatic(material, octant_mesh(radius=RADIUS, n=n, m=MESH_M[n]), to=0.78,
+                        loading_periods=periods, damping=damping, ramp_periods=ramp, outputs=440)
+    start = time.perf_counter()
+    history = scene.run(out=directory, resume=(directory / "history.csv").exists(), progress=False)
+    return history, time.perf_counter() - start
+
+
+def compare(slow, fast):
+    """(max, median relative force change, ρ of the max, max shift in ρ between the curves).
+
+    Forces are compared at equal ρ (the slow run linearly interpolated, Δρ ≈ 0.0005 between
+    rows). The shift is the distance in ρ from each fast-run row to where the slow run has the
+    same force: where the force is steep (bulk branch) a tiny lag in position is a large change.
+    """
+    rho = fast["relative_position_x"]
+    inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
+    # the ramp-up lasts a fixed 2 T1, so rows of different loading times sit at different ρ:
+    # compare at the fast run's ρ, the slow run interpolated (ρ falls with time, hence the flips)
+    slow_rho, slow_force = slow["relative_position_x"][::-1], slow["force_x"][::-1]
+    at_rho = np.interp(rho[inside], slow_rho, slow_force)
+    change = np.abs(fast["force_x"][inside] - at_rho) / at_rho
+    rising = np.maximum.accumulate(slow["force_x"])
+    matched = np.interp(fast["force_x"][inside], rising, slow["relative_position_x"])
+    shift = np.abs(matched - rho[inside])
+    return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=12)
+    parser.add_argument("--cases", default="0.3:100e6,0.49:100e6", help="nu:yield_stress,...")
+    parser.add_argument("--periods", default="15,30,60")
+    parser.add_argument("--damping", type=float, default=DEFAULT_DAMPING)
+    parser.add_argument("--ramp", type=float, default=DEFAULT_RAMP_PERIODS, help="ramp-up from rest [T1]")
+    parser.add_argument("--runs", default="/work/runs/fem/rate")
+    args = parser.parse_args()
+    periods = [float(p) for p in args.periods.split(",")]
+    print(f"hydrostatic to ρ = 0.78, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1; "
+          f"load average {os.getloadavg()}")
+    print("nu    σy[MPa]  P → 2P     max |ΔF|/F   median   at ρ    max Δρ   max KE/IE(P)  max |F−R|/F(P)  wall time(P)")
+    for case in args.cases.split(","):
+        nu, yield_stress = (float(v) for v in case.split(":"))
+        histories = {}
+        for p in periods:
+            histories[p] = run_case(args.runs, args.n, nu, yield_stress, p, args.damping, args.ramp)
+        for fast, slow in zip(periods[:-1], periods[1:]):
+            hf, elapsed = histories[fast]
+            worst, median, where, shift = compare(histories[slow][0], hf)
+            rho = hf["relative_position_x"]
+            inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
+            ke = hf["kinetic_to_internal"][inside].max()
+            imbalance = (np.abs(hf["force_x"] - hf["reaction_x"])[inside] / hf["force_x"][inside]).max()
+            timing = "reused" if elapsed is None else f"{elapsed:.0f} s"
+            print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  "
+                  f"{where:.3f}  {shift:.1e}  {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
+    print(f"load average {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
