@@ -1,1 +1,15 @@
-"""validation (under construction)."""
+"""validation: the contact laws against the FEM octants, error against cost, stability, snapshots.
+
+``python -m validation`` (or :func:`run_validation`) runs every stage and writes
+``validation/REPORT.md``; the stages are importable on their own (:mod:`.hydrostatic_comparison`,
+:mod:`.triaxial_comparison`, :mod:`.error_vs_cost`, :mod:`.stability_matrix`, :mod:`.snapshots`).
+:class:`ProposedLaw` is the prototype state-dependent pressure law (P-1) of
+:mod:`.pressure_model`. The ``bench_*`` and ``study_*`` scripts belong to the packages they measure.
+"""
+
+from .cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING, Case
+from .pipeline import run_validation
+from .pressure_model import ProposedLaw, proposed_master_curve
+
+__all__ = ["Case", "HELD_OUT", "HYDROSTATIC_CASES", "ProposedLaw", "TRAINING", "proposed_master_curve",
+           "run_validation"]

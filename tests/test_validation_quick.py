@@ -1,0 +1,106 @@
+"""A reduced quick validation: calibrate on the training octants, check the held-out error bounds.
+
+This is the accuracy regression test of the contact laws against the committed FEM dataset
+(``validation/data/fem/``): the same calibration and error measures as ``python -m validation``
+(:mod:`validation.hydrostatic_comparison`), for the laws that carry the report's verdicts. A change
+in ``dem_contact`` (formulas, the R_eq solve, the bulk branch) or in the dataset that moves the
+errors past the accepted bounds fails here. The goal of issue 6 is 5 % median and 10 % maximum
+over ρ ∈ [0.78, 0.98] on held-out data, and better than every baseline above D = 0.9. The proposal
+(P-1) meets it (measured with the n = 16–24 files: median 1.8–3.5 %, maximum 7–9 %) and is held
+to it. Model A+G misses the goal (median 5–7 %, maximum 15–22 %) and is held to the bounds it was
+accepted with (REPORT.md), so it cannot silently get worse.
+"""
+
+import numpy as np
+import pytest
+
+from validation.calibration import calibrate
+from validation.candidates import candidate
+from validation.cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING
+from validation.fem_data import DATA_DIR
+from validation.hydrostatic_comparison import error_rows, fem_uncertainty, hydrostatic_curves
+
+PROPOSED_ACCEPTED = (0.05, 0.10)
+"""Held-out (median, maximum) error bounds of the proposal (P-1): the goal of issue 6."""
+MODEL_A_G_ACCEPTED = (0.07, 0.25)
+"""Held-out (median, maximum) error bounds Model A+G (calibrated α, β) was accepted with."""
+BASELINES = ("Storåkers", "Thornton–Ning", "Truncated geometry",  # α calibrated like the law's
+             "Storåkers (α=3)", "Thornton–Ning (p_y=3σy)", "Truncated geometry (α=3)")  # textbook values
+LAWS = ("Model A+G", "Proposed (P-1)") + BASELINES
+
+
+@pytest.fixture(scope="module")
+def comparison():
+    curves = hydrostatic_curves(DATA_DIR)
+    missing = [c.name for c in HYDROSTATIC_CASES if c.name not in curves]
+    assert not missing, f"FEM dataset files missing: {missing}"
+    candidates = [candidate(name) for name in LAWS]
+    calibrations = {c.name: calibrate(c, TRAINING, curves, stride=4) for c in candidates}
+    rows = error_rows(curves, calibrations, DATA_DIR, candidates)
+    table = {(r["law"], r["case"]): r for r in rows}
+    return curves, calibrations, table
+
+
+def test_calibration_uses_only_the_training_cases(comparison):
+    _, calibrations, table = comparison
+    training = {c.name for c in TRAINING}
+    for calibration in calibrations.values():
+        assert set(calibration.training) == training
+    assert all(r["split"] == ("training" if r["case"] in training else "held-out") for r in table.values())
+    assert not training & {c.name for c in HELD_OUT}
+
+
+@pytest.mark.parametrize("case", HELD_OUT, ids=lambda c: c.name)
+def test_proposed_pressure_law_within_accepted_bounds_on_held_out_cases(comparison, case):
+    _, _, table = comparison
+    row = table[("Proposed (P-1)", case.name)]
+    assert row["rows"] > 100
+    assert row["median"] <= PROPOSED_ACCEPTED[0], row
+    assert row["max"] <= PROPOSED_ACCEPTED[1], row
+    for baseline in BASELINES:
+        other = table[(baseline, case.name)]
+        assert row["median_dense"] < other["median_dense"], (baseline, row, other)
+        assert row["max_dense"] < other["max_dense"], (baseline, row, other)
+
+
+@pytest.mark.parametrize("case", HELD_OUT, ids=lambda c: c.name)
+def test_model_a_g_stays_within_its_accepted_bounds(comparison, case):
+    _, _, table = comparison
+    row = table[("Model A+G", case.name)]
+    assert row["median"] <= MODEL_A_G_ACCEPTED[0], row
+    assert row["max"] <= MODEL_A_G_ACCEPTED[1], row
+    for baseline in BASELINES:  # every baseline is much worse above D = 0.9
+        assert row["median_dense"] < table[(baseline, case.name)]["median_dense"]
+
+
+def test_calibrated_frenning_pressure_is_below_the_textbook_hardness(comparison):
+    """model.md §6.1 EVIDENCE: constant α = 3 overpredicts; the FEM supports α ≈ 2 (p/σy plateau)."""
+    _, calibrations, _ = comparison
+    alpha = calibrations["Model A+G"].parameters["alpha"]
+    assert 1.7 < alpha < 2.3
+
+
+def test_fem_uncertainty_is_finite_where_a_convergence_table_exists(comparison):
+    curves, _, _ = comparison
+    for case in HYDROSTATIC_CASES:
+        if not (DATA_DIR / f"convergence_{case.name}.csv").exists():
+            continue
+        curve = curves[case.name]
+        inside = curve.window(0.78, 0.98) & (curve.force > 0)
+        uncertainty = fem_uncertainty(case.name, curve, DATA_DIR)[inside]
+        assert np.all(np.isfinite(uncertainty)) and np.all(uncertainty >= 0.005)
+
+
+def test_report_verdict_is_derived_from_the_error_rows(comparison):
+    """The report's goal sentences quote the table's worst held-out numbers and its baseline check."""
+    from validation.hydrostatic_comparison import HydrostaticResult
+    from validation.report import goal_verdict
+
+    _, calibrations, table = comparison
+    result = HydrostaticResult(calibrations, list(table.values()), {}, {}, {}, {})
+    met, sentences = goal_verdict(result, "Model A+G")
+    rows = [table[("Model A+G", c.name)] for c in HELD_OUT]
+    worst = max(rows, key=lambda r: r["max"])
+    assert f"maximum {100 * worst['max']:.1f} %" in sentences[0]
+    assert met == (max(r["median"] for r in rows) <= 0.05 and worst["max"] <= 0.10
+                   and "**better than every baseline**" in sentences[-1])

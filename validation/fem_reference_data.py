@@ -1,0 +1,77 @@
+"""The FEM reference data rebuilt by the main job's ``--full`` mode, in the committed dataset's format.
+
+From the hydrostatic runs at three mesh levels it writes, into its own directory, what
+``validation/study_fem_dataset.py`` writes into ``validation/data/fem/``: ``<case>.csv`` (the
+finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error at
+every row, by that script's :func:`richardson`), the triaxial paths and the rigid-plastic
+hydrostatic check, and ``index.csv`` (case, level, file, wall time). The comparison stages then
+read this directory exactly as they read the committed one.
+"""
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, Case
+from .fem_data import quick_hydrostatic, quick_triaxial
+
+QUANTITIES = ("force_x", "area_x", "equivalent_radius")
+
+
+def _write_columns(path, columns):
+    """A dict of equal-length arrays as CSV, in the dataset's format (the dataset script's writer)."""
+    from .study_fem_dataset import write_csv
+
+    write_csv(path, columns)
+
+
+def convergence_columns(levels):
+    """Richardson table of three curves (dict n -> FemCurve with the same rows), as columns."""
+    from .study_fem_dataset import richardson
+
+    ns = sorted(levels)
+    h = tuple(1.0 / n for n in ns)
+    rows = min(len(levels[n].rho) for n in ns)
+    table = {"relative_position_x": levels[ns[-1]].rho[:rows]}
+    for name in QUANTITIES:
+        values = [levels[n].history[name][:rows] for n in ns]
+        for n, v in zip(ns, values):
+            table[f"{name}_n{n}"] = v
+        fits = np.array([richardson(*f, h=h) if f[2] != 0 else (0.0, math.nan, math.nan) for f in zip(*values)])
+        table[f"{name}_extrapolated"], table[f"{name}_order"], table[f"{name}_error"] = fits.T
+    return table
+
+
+def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
+    """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    index = []
+    for name, levels in curves.items():
+        by_level = {c.n: c for c in levels if c.n in mode.hydrostatic_levels}
+        finest = by_level[max(by_level)]
+        _write_columns(out_dir / f"{name}.csv", finest.history)
+        for n, curve in sorted(by_level.items()):
+            index.append({"case": name, "n": n, "file": f"{name}.csv" if curve is finest else "",
+                          "wall_time_seconds": curve.wall_time})
+        if len(by_level) >= 3:
+            _write_columns(out_dir / f"convergence_{name}.csv", convergence_columns(by_level))
+    n = mode.triaxial_level
+    for path, rates in TRIAXIAL_PATHS.items():
+        stem = f"triaxial_{path}_nu0.30_sy100"
+        history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(runs_dir) / f"{stem}_n{n}",
+                                 0.6 if path == "closed_die" else 0.78)
+        _write_columns(out_dir / f"{stem}.csv", history)
+        index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
+        log(f"  triaxial {path} n={n} done")
+    rigid = quick_hydrostatic(Case(0.3, 10e6), n, Path(runs_dir) / f"rigid_plastic_n{n}")
+    stem = "rigid_plastic_hydrostatic_nu0.30_sy10"
+    _write_columns(out_dir / f"{stem}.csv", rigid.history)
+    index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": rigid.wall_time})
+    with open(out_dir / "index.csv", "w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds"])
+        writer.writeheader()
+        writer.writerows(index)
+    return out_dir

@@ -1,0 +1,480 @@
+"""``REPORT.md``: the tables, verdicts and figures of one run of the main job.
+
+Every number in the report is computed by the run that writes it; the verdicts (goal met or
+missed, by how much, where) are derived from the error tables, never typed in.
+"""
+
+import datetime
+import os
+import platform
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from densecontact import __version__
+from densecontact.io import atomic_write_text
+
+from .candidates import CANDIDATES
+from .candidates import candidate as candidate_named
+from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, TRAINING
+
+GOAL_MEDIAN, GOAL_MAX = 0.05, 0.10
+BASELINES = tuple(c.name for c in CANDIDATES if c.kind == "baseline")
+
+
+@dataclass
+class Context:
+    """Everything the report needs from the stages."""
+
+    mode: str
+    data_dir: Path
+    present: list
+    missing: list
+    hydrostatic: object
+    triaxial: tuple
+    cost_rows: list
+    cost_figure: Path
+    matrix: list
+    snapshots: list
+    stage_times: dict
+    load_before: tuple
+    total_time: float
+    figures_dir: Path
+
+
+def _pct(value, digits=1):
+    if value is not None and np.isposinf(value):
+        return "∞"
+    return "n/a" if value is None or not np.isfinite(value) else f"{100 * value:.{digits}f} %"
+
+
+def _table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _figure(context, path, caption, report_dir):
+    relative = os.path.relpath(path, report_dir)
+    return f"![{caption}]({relative})\n\n*{caption}*"
+
+
+def _git_commit(directory):
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=directory, capture_output=True,
+                             text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=directory, capture_output=True,
+                               text=True, timeout=10)
+        if out.returncode == 0:
+            return out.stdout.strip() + (" (with uncommitted changes)" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return "unknown"
+
+
+# -- sections ------------------------------------------------------------------------------------
+
+def header(context, report_dir):
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    command = "python -m validation" + (" --full" if context.mode == "full" else "")
+    timings = _table(["stage", "wall time [s]"],
+                     [[name, f"{seconds:.1f}"] for name, seconds in context.stage_times.items()]
+                     + [["**total**", f"**{context.total_time:.1f}**"]])
+    load = ", ".join(f"{x:.2f}" for x in context.load_before)
+    return f"""# densecontact validation report
+
+Written by `{command}` ({context.mode} mode) on {now}: densecontact {__version__}, git
+{_git_commit(report_dir)}, Python {platform.python_version()}, {os.cpu_count()} cores, load average
+before the run {load} (1, 5, 15 min). Every number and figure below comes from this run.
+
+{timings}
+"""
+
+
+def summary_section(context):
+    """The goal of issue 6 checked, in plain words with the numbers (derived from the tables)."""
+    result = context.hydrostatic
+    a_g_met, a_g_text = goal_verdict(result, "Model A+G")
+    p1_met, p1_text = goal_verdict(result, "Proposed (P-1)")
+    lo, hi = ERROR_WINDOW
+    lines = [f"- {s}" for s in a_g_text] + [f"- {s}" for s in p1_text]
+    verdict = ("Model A+G **meets** the goal." if a_g_met else
+               "Model A+G (α, β calibrated) **misses** the goal" + (
+                   "; the state-dependent pressure (P-1) proposed in §1 **meets** it." if p1_met else
+                   "; the proposed state-dependent pressure (P-1) of §1 misses it too, by less (details below)."))
+    return f"""## Summary: the goal of issue 6
+
+Goal: Model A+G within {GOAL_MEDIAN:.0%} median and {GOAL_MAX:.0%} maximum relative force error of the
+FEM over ρ ∈ [{lo}, {hi}] for the hydrostatic cases on held-out data (calibrated on
+{len(TRAINING)} training cases), and better than every baseline above D = {DENSE}. {verdict}
+
+{chr(10).join(lines)}
+
+The change the FEM data supports (§1, *The proposed pressure law*): replace the constant pressure
+ratio α by a contact-state-dependent mean pressure p/σy = min[p_c(x), p_s(ā)] (elastic–plastic
+onset, then geometric softening) and start the pore-closure confinement at a calibrated density D₀.
+"""
+
+
+def data_section(context):
+    from .fem_data import read_index
+
+    index = {row["case"]: row for row in read_index(context.data_dir) if row.get("file")}
+    rows = [[stem, index[stem]["n"] if stem in index else "?"] for stem in context.present]
+    missing = ", ".join(f"`{m}`" for m in context.missing) or "none"
+    fallback = [name for name, source in context.hydrostatic.sources.items() if not source.startswith("dataset")]
+    note = ("the hydrostatic cases without a dataset file are compared with this run's own coarse octant "
+            f"(marked *quick run* in the tables): {', '.join(fallback)}." if fallback else
+            "every hydrostatic case has its dataset file.")
+    return f"""## FEM reference data
+
+Read from `{os.path.relpath(context.data_dir, Path.cwd()) if context.mode == 'quick' else context.data_dir}`
+(mesh level n per file below; n = 24 is the paper's 41 472-element octant). Missing: {missing};
+{note}
+
+{_table(["file", "mesh level n"], rows)}
+"""
+
+
+def _rows_for(result, law, cases):
+    return [result.row(law, c.name) for c in cases if any(r["law"] == law and r["case"] == c.name for r in result.rows)]
+
+
+def goal_verdict(result, law, cases=HELD_OUT):
+    """(met, sentences) of the issue's goal for ``law`` on ``cases``."""
+    rows = _rows_for(result, law, cases)
+    if not rows:
+        return False, [f"{law}: no FEM data for the held-out cases."]
+    worst_median = max(rows, key=lambda r: r["median"])
+    worst_max = max(rows, key=lambda r: r["max"])
+    accuracy = worst_median["median"] <= GOAL_MEDIAN and worst_max["max"] <= GOAL_MAX
+    sentences = [
+        f"**{law}** on the {len(rows)} held-out cases: median error up to {_pct(worst_median['median'])} "
+        f"({worst_median['label']}), maximum {_pct(worst_max['max'])} ({worst_max['label']}, at "
+        f"ρ = {worst_max['rho_of_max']:.3f}, F_law/F_FEM − 1 = {worst_max['signed_error_at_max']:+.1%}). "
+        + ("Accuracy goal (5 % / 10 %) **met**." if accuracy else "Accuracy goal (5 % / 10 %) **missed**: "
+           + ", ".join(f"{part} {'met' if excess <= 0 else 'missed by ' + _pct(excess)}" for part, excess in
+                       (("median", worst_median["median"] - GOAL_MEDIAN), ("maximum", worst_max["max"] - GOAL_MAX)))
+           + ".")]
+    known = [r for r in rows if np.isfinite(r["max_beyond_uncertainty"])]
+    if known:
+        worst = max(known, key=lambda r: r["max_beyond_uncertainty"])
+        sentences.append(
+            f"Less the FEM's own uncertainty (Richardson or n = 12/16 difference + 0.5 %; known for "
+            f"{len(known)} of the {len(rows)} cases), the largest error is {_pct(max(0.0, worst['max_beyond_uncertainty']))} "
+            f"({worst['label']}): the part of the maximum the FEM can resolve.")
+    beaten = []
+    for row in rows:
+        baselines = [result.row(b, row["case"]) for b in BASELINES]
+        best = min(baselines, key=lambda r: r["median_dense"])
+        beaten.append((row["median_dense"] < best["median_dense"] and row["max_dense"] < min(b["max_dense"] for b in baselines), row, best))
+    dense_ok = all(b for b, _, _ in beaten)
+    detail = "; ".join(f"{row['label']}: {_pct(row['median_dense'])} vs best baseline {_pct(best['median_dense'])} ({best['law']})"
+                       for _, row, best in beaten)
+    sentences.append(("Above D = 0.9 it is **better than every baseline** (median and maximum) on every held-out case"
+                      if dense_ok else "Above D = 0.9 it is **not** better than every baseline on every held-out case")
+                     + f" (median errors: {detail}).")
+    return accuracy and dense_ok, sentences
+
+
+def error_table(result, cases, dense=False):
+    header = ["law"] + [f"{c.label}{' (T)' if c in TRAINING else ''}" for c in cases]
+    key_median, key_max = ("median_dense", "max_dense") if dense else ("median", "max")
+    rows = []
+    for candidate in CANDIDATES:
+        cells = []
+        for case in cases:
+            try:
+                row = result.row(candidate.name, case.name)
+            except KeyError:
+                cells.append("–")
+                continue
+            cells.append(f"{_pct(row[key_median])} / {_pct(row[key_max])}")
+        rows.append([candidate.name] + cells)
+    return _table(header, rows)
+
+
+def calibration_table(result):
+    rows = []
+    for candidate in CANDIDATES:
+        calibration = result.calibrations[candidate.name]
+        values = ", ".join(f"{k} = {calibration.parameters[k]:.4g}" for k in candidate.free) or "(not calibrated)"
+        rms = f"{calibration.rms_log_error:.3f}" if candidate.free else "–"
+        rows.append([candidate.name, values, rms])
+    return _table(["law", "calibrated on the training cases", "RMS ln(F_law/F_FEM), training"], rows)
+
+
+def resolvability_table(result):
+    rows = []
+    for case in HYDROSTATIC_CASES:
+        try:
+            a_g, p1 = result.row("Model A+G", case.name), result.row("Proposed (P-1)", case.name)
+        except KeyError:
+            continue
+        rows.append([case.label, a_g["fem_source"], _pct(a_g["fem_uncertainty_median"]),
+                     _pct(a_g["resolvable_fraction"], 0), _pct(p1["resolvable_fraction"], 0)])
+    return _table(["case", "FEM", "FEM uncertainty (median)", "rows resolvable, Model A+G",
+                   "rows resolvable, P-1"], rows)
+
+
+def hydrostatic_section(context, report_dir):
+    result = context.hydrostatic
+    collapse = result.collapse
+    _, a_g_text = goal_verdict(result, "Model A+G")
+    _, p1_text = goal_verdict(result, "Proposed (P-1)")
+    _, default_text = goal_verdict(result, "Model A+G (α=3, β=1)")
+    p1 = result.calibrations["Proposed (P-1)"].parameters
+    figures = result.figures
+    offset = collapse.get("rigid_plastic_offset", float("nan"))
+    rigid_text = ("" if not np.isfinite(offset) else
+                  f"The nearly rigid-plastic run (E/σy = 1000, grey) lies {_pct(abs(offset))} "
+                  f"{'above' if offset > 0 else 'below'} the mean of the eight reduced curves (median over the same "
+                  "r̄ range): the R_eq reduction collapses the elastoplastic cases onto one curve, but "
+                  + ("not quite onto the rigid-plastic one; a law calibrated on rigid-plastic data would need that "
+                     "offset." if abs(offset) > 0.05 else "onto the rigid-plastic one within 5 %."))
+    profile = "; ".join(f"D = {d:g}: {m:.2f} ({lo:.2f}–{hi:.2f})" for d, (m, lo, hi) in result.pressure_profile.items())
+    alpha3 = [r["median"] for r in _rows_for(result, "Model A+G (α=3, β=1)", HELD_OUT)]
+    alpha3 = f"{_pct(min(alpha3), 0)}–{_pct(max(alpha3), 0)}" if alpha3 else "n/a"
+    bounds = candidate_named("Proposed (P-1)").bounds
+    at_bound = [k for k, (low, high) in bounds.items() if np.isclose(p1[k], low) or np.isclose(p1[k], high)]
+    bound_note = (f" ({', '.join(at_bound)} calibrated to the edge of {'its' if len(at_bound) == 1 else 'their'} "
+                  "range: the fit would push it further, so that parameter is not determined by these data; "
+                  "D₀ at its lower edge means the confinement term acts from the first contacts on)"
+                  if at_bound else "")
+    lo, hi = ERROR_WINDOW
+    return f"""## 1. Hydrostatic comparison: the law against the eight FEM octants
+
+Calibration on the training cases {', '.join(c.label for c in TRAINING)} (the κ/σy pairs of
+model.md §8.2 kept on one side), errors on the held-out cases {', '.join(c.label for c in HELD_OUT)}.
+The error of a law at an FEM row is F_law(ρ)/F_FEM(ρ) − 1 at the same wall position ρ = w/R_p0,
+for the FEM's discrete particle (its faceted mesh holds less volume than the sphere; the law is
+evaluated for a particle of that volume, see `validation/fem_data.py`); tables give median / max
+of |error| over ρ ∈ [{lo}, {hi}] and over the rows with D > {DENSE}.
+
+**Does R_eq collapse the curves?** Across the eight cases, the spread (std/mean) of
+F̄/σy = F/(σy R_eq²) at fixed r̄ = w/R_eq is {_pct(collapse['reduced'])} (median over
+0.82 ≤ r̄ ≤ 0.98), against {_pct(collapse['nominal'])} for F/(σy R_p0²) at fixed ρ: the reduction
+{'collapses' if collapse['reduced'] < collapse['nominal'] else 'does not collapse'} the elastoplastic curves
+(left panel below); what is left is the elastic–plastic onset, which depends on E/σy (the σy = 200 MPa
+curves, dashed, lie below at small contacts), not on κ. {rigid_text}
+
+{_figure(context, figures['scaled_force'], 'F̄/σy against r̄ (left) and F/(σy R_p0²) against ρ (right) for the eight cases, with the master curves', report_dir)}
+
+**The pressure is not a constant.** The FEM's mean contact pressure on its measured contact area,
+p/σy = F/(σy A_FEM), median over the cases (range): {profile}. It rises while the contact is
+partly elastic, falls as the flattened sphere spreads and rises again as confinement closes the
+pores — p/σy depends on the contact state, as model.md §6.1 (EVIDENCE) expected, and stays well
+below the textbook hardness 3: with α = 3, β = 1 Model A+G overpredicts the force, median error
+{alpha3} on the held-out cases.
+
+{_figure(context, figures['pressure'], 'p/σy against D: FEM (measured area, left; model area, right) and the laws', report_dir)}
+
+{_figure(context, figures['cell_stress'], 'Σ/σy against ln(1/(1 − D)), with the slope 2/3 of (M-27)', report_dir)}
+
+### Calibrated parameters
+
+{calibration_table(result)}
+
+### Errors, ρ ∈ [{lo}, {hi}] (median / max; held-out cases, (T) = training)
+
+{error_table(result, HELD_OUT)}
+
+All eight cases:
+
+{error_table(result, HYDROSTATIC_CASES)}
+
+### Errors above D = {DENSE} (median / max)
+
+{error_table(result, HYDROSTATIC_CASES, dense=True)}
+
+### Against the goal
+
+{chr(10).join('- ' + s for s in default_text)}
+{chr(10).join('- ' + s for s in a_g_text)}
+{chr(10).join('- ' + s for s in p1_text)}
+
+### Which differences are resolvable
+
+The FEM's uncertainty is its Richardson error estimate (n = 12, 16, 24) plus 0.5 % for the
+quasi-static loading; a row is *resolvable* where the law's error exceeds it (n/a: no convergence
+table for that case).
+
+{resolvability_table(result)}
+
+{_figure(context, figures['forces'], 'Face force against ρ per case', report_dir)}
+
+{_figure(context, figures['errors'], 'Relative force error against ρ per case (grey bands: ±5 %, ±10 %)', report_dir)}
+
+### The proposed pressure law (P-1) and what should move into `dem_contact`
+
+`validation/pressure_model.py` prototypes the state-dependent mean contact pressure that the FEM
+data supports; it keeps the geometry (Ā of (M-10)/(M-16)), the R_eq correction (M-31) and the bulk
+branch (M-33) of the Frenning law and changes only the pressure:
+
+    f(r̄) = F̄/σy = max{{ min[p_c(x), p_s(ā)] Ā(r̄),  4 r̄² Σ_G/σy }}              (P-1)
+    p_c(x) = max{{(2/3)[1 + ln(x/3)], min(4x/(3π), 1.1)}},   x = (E*/σy) ā,  ā = √(Ā/π)
+    p_s(ā) = h [1 − exp(−k ā^(−m))]
+    Σ_G/σy = β (2/3) ln[(1 − D₀)/(1 − D)]  for D > D₀,   D = π/(6 r̄³)
+
+calibrated here to h = {p1['hardness']:.4g}, k = {p1['softening']:.4g}, m = {p1['exponent']:.3g} (fixed, Jackson &
+Green's value), β = {p1['beta']:.4g}, D₀ = {p1['onset_density']:.4g}{bound_note}. To integrate it:
+
+1. in `dem_contact/_master_curve_kernels.py`, a third pressure model next to `hardness` and
+   `cavity` (`_frenning_layout.PRESSURE_MODELS`): p = min(p_c(x), p_s(ā)) with three new parameter
+   slots (h, k, m; E*/σy is already `MODULUS_RATIO`), and its slope for `master_curve`;
+2. the hardening branch generalised from "after impingement, offset g" to "for D > D₀":
+   β (8/3) r̄² ln[(1 − D₀)/φ] with a slot for D₀ (D₀ = D(r̄₁) with g recovers today's Model A+G);
+3. the numpy twin in `dem_contact.hydrostatic.scaled_force`, `FrenningLaw(..., pressure="state",
+   onset_density=...)` with validated ranges (h > 0, k > 0, m > 0, β ≥ 0, π/6 < D₀ < 1), and the
+   tabulated path (`tabulate` already tables any master curve the kernels compute).
+   `validation/pressure_model.py` is the independent twin for the tests: its bracketed solve equals
+   `FrenningLaw.wall_force` to 3·10⁻⁴ for Models A and A+G (`tests/test_validation_pressure_model.py`).
+"""
+
+
+def triaxial_section(context, report_dir):
+    rows, figure, sources = context.triaxial
+    if not rows:
+        return "## 2. Triaxial comparison\n\nNo triaxial FEM data was available.\n"
+    table = _table(["path", "wall", "law", "FEM", "median |e|", "max |e|", "F_FEM end [N]", "F_law end [N]"],
+                   [[r["path"], r["wall"], r["law"], r["fem_source"], _pct(r["median"]), _pct(r["max"]),
+                     f"{r['fem_force_end']:.1f}", f"{r['law_force_end']:.1f}"] for r in rows])
+    worst = {}
+    for r in rows:
+        if r["law"].startswith("Model A+G"):
+            key = (r["path"], r["wall"])
+            worst[key] = min(worst.get(key, np.inf), r["median"])
+    bad = [f"{path} wall {wall} ({_pct(v)})" for (path, wall), v in worst.items() if v > GOAL_MEDIAN]
+    plain = ("The hydrostatic law does **not** carry over to: " + ", ".join(bad) + " (median error of the "
+             "better of the two Model A+G variants above 5 %)." if bad else
+             "Both Model A+G variants stay within 5 % median error on every triaxial wall.")
+    return f"""## 2. Triaxial comparison (ν = 0.3, σy = 100 MPa)
+
+Walls at rates 1:0:0 (closed die: the lateral walls held at first contact), 1:0.5:0.5 and
+1:1:0.5. *local*: each wall on its own, F_k = F_law(w_k) (a stateless or tabulated engine);
+*particle R_eq*: one R_eq from the particle's virial, each face R_eq² σy f(w_k/R_eq).
+Errors over the rows where the fastest wall is at ρ ∈ [0.78, 0.98] (closed die [0.6, 0.98]) and
+that wall's FEM force exceeds 1 % of its largest value.
+
+{plain} Either variant sees each contact only through its own distance, so a wall that has not
+reached the particle's initial radius carries no force, while the FEM particle, flattened along x,
+bulges against it; and the master curve's confinement (impingement, pore closure) is that of six
+equal walls. ∞ / inf: with one particle R_eq, a face pushed past the full-density end of the
+master curve (w/R_eq < r̄_d, reached in the closed die) has no finite force in the hydrostatic law.
+
+{table}
+
+{_figure(context, figure, 'Triaxial paths: FEM wall forces (thick, colour = wall) and the law variants (Model A+G dashed: local, dotted: particle R_eq; P-1 dash-dot: local, dash-dot-dot: particle R_eq)', report_dir) if figure else ''}
+"""
+
+
+def cost_section(context, report_dir):
+    rows = [[r["system"], r["case"], r["label"], f"{r['cost']:.3g} {r['cost_unit']}", _pct(r["error_median"], 2),
+             _pct(r["error_max"], 2), r["reference"]] for r in context.cost_rows]
+    return f"""## 3. Error against run time
+
+{_figure(context, context.cost_figure, 'Error against cost: FEM mesh levels, law kernels, DEM rate and time step', report_dir)}
+
+{_table(["system", "case", "setting", "cost", "median error", "max error", "against"], rows)}
+
+FEM wall times of the dataset levels are those recorded in its `index.csv` (runs made niced on a
+shared machine, so they overstate the cost on an idle one); the quick-run levels are timed here.
+Law costs are medians of interleaved repeats in one numba loop on one core of this machine.
+{_dem_note(context.cost_rows)}
+"""
+
+
+def _dem_note(rows):
+    """Whether the DEM P(D) differences shrink with the time step, or are the packing's own noise."""
+    from .error_vs_cost import dt_study_prefix
+
+    by_factor, prefix = {}, dt_study_prefix(rows)
+    for row in rows:
+        if row["system"] == "DEM" and row["setting"].startswith(prefix):
+            by_factor[float(row["setting"].split("dt=")[1])] = row["error_median"]
+    if len(by_factor) < 2:
+        return ""
+    factors = sorted(by_factor)
+    monotone = all(by_factor[a] <= by_factor[b] for a, b in zip(factors, factors[1:]))
+    values = ", ".join(f"factor {f:g}: {_pct(by_factor[f], 2)}" for f in factors)
+    if monotone:
+        return f"DEM P(D) differences against the reference grow with the time-step factor ({values})."
+    return (f"DEM P(D) differences against the reference do **not** shrink with the time step ({values}): "
+            "at this packing size they are the run-to-run variability of the granular trajectory (a "
+            "different step gives a different but equally valid packing), not an integration error; "
+            "only the trend with the inertial number I is a resolved rate effect.")
+
+
+def matrix_section(context):
+    counts = {}
+    for row in context.matrix:
+        counts[row.outcome] = counts.get(row.outcome, 0) + 1
+    summary = ", ".join(f"{k}: {v}" for k, v in sorted(counts.items()))
+    silent = [r for r in context.matrix if r.outcome == "SILENTLY WRONG"]
+    verdict = ("**No row is silently wrong.**" if not silent else
+               f"**{len(silent)} row(s) silently wrong:** " + "; ".join(f"{r.system} {r.case} {r.condition}" for r in silent))
+    table = _table(["system", "case", "condition", "outcome", "detail"],
+                   [[r.system, r.case, r.condition, r.outcome, r.detail.replace("|", "/")] for r in context.matrix])
+    return f"""## 4. Stability matrix
+
+Outcomes: {summary}. {verdict} (Definitions of *passed*, *detected*, *refused* and the
+silently-wrong checks: `validation/stability_matrix.py`.)
+
+{table}
+"""
+
+
+def snapshot_section(context, report_dir):
+    captions = {"octant_von_mises.png": "Deformed FEM octant coloured by von Mises stress",
+                "octant_plastic_strain.png": "Deformed FEM octant coloured by equivalent plastic strain",
+                "packing_pressure.png": "Compressed DEM packing coloured by particle pressure κ(1 − (R_eq/R_p0)³)"}
+    parts = [_figure(context, p, captions.get(Path(p).name, Path(p).name), report_dir) for p in context.snapshots]
+    return "## 5. Snapshots\n\n" + "\n\n".join(parts) + "\n"
+
+
+def limits_section(context):
+    result = context.hydrostatic
+    coarse = [c for c, s in result.sources.items() if not s.startswith("dataset")]
+    levels = sorted({s for s in result.sources.values()})
+    items = [
+        f"FEM levels used as reference: {', '.join(levels)}. Cases below n = 24 carry larger mesh errors, "
+        "mostly at the first contact (ρ > 0.97) and near full density.",
+        "The calibration is a least-squares fit of ln F over ρ ∈ [0.78, 0.98] on four cases; the held-out "
+        "cases share their materials' ranges (ν 0.3–0.49, E/σy 50–100): extrapolation to E/σy ≫ 100 "
+        "(the rigid-plastic limit) is not tested by the error table.",
+        "The proposal (P-1) is a numpy prototype: no numba kernel, no tabulated fast path, its cost in §3 "
+        "is that of the tabulated Frenning law it would use.",
+        "Triaxial paths: only the two local variants of the hydrostatic law are evaluated; a law that "
+        "couples a particle's contacts (model.md §9.4, Option S) is not implemented.",
+        "The DEM time-step and rate study uses 200 spheres in quick mode: its P(D) differences of a few "
+        "percent are partly the run-to-run variability of so small a packing (§3 says whether they shrink "
+        "with the step in this run), and dem_mini's strain-rate cap (1e-4 per step) keeps the inertial "
+        "number from exceeding ≈ 0.002; `--full` uses 2000 spheres.",
+        "Where the held-out maximum errors sit: " + "; ".join(
+            f"{law} at ρ = " + ", ".join(f"{r['rho_of_max']:.3f}" for r in _rows_for(result, law, HELD_OUT))
+            for law in ("Model A+G", "Proposed (P-1)"))
+        + ". ρ ≈ 0.98 is the first contact (few elements touch the wall; the FEM levels differ most "
+          "there), ρ ≈ 0.80–0.85 impingement and the start of pore closure.",
+    ]
+    if context.mode == "quick":
+        items.append("`--full` (FEM rebuilt at n = 12, 16, 24, N = 2000 packings) has not been run end to end "
+                     "on this machine; the reference data here are the committed dataset's.")
+    if coarse:
+        items.insert(0, f"Cases compared with this run's coarse octant because their dataset file was missing: "
+                        f"{', '.join(coarse)} — their errors include the coarse mesh's own error.")
+    return "## 6. What is weak or missing\n\n" + "\n".join(f"- {i}" for i in items) + "\n"
+
+
+def write(context, path):
+    """Write ``REPORT.md`` at ``path``; return the path."""
+    path = Path(path)
+    report_dir = path.parent
+    text = "\n".join([
+        header(context, report_dir), summary_section(context), data_section(context), hydrostatic_section(context, report_dir),
+        triaxial_section(context, report_dir), cost_section(context, report_dir), matrix_section(context),
+        snapshot_section(context, report_dir), limits_section(context),
+    ])
+    atomic_write_text(path, text)
+    return path

@@ -1,0 +1,175 @@
+"""Triaxial comparison: does the hydrostatic law carry over to walls moving at different rates?
+
+The FEM paths (ν = 0.3, σy = 100 MPa; walls at rates 1:0:0 closed die, 1:0.5:0.5 and 1:1:0.5)
+are compared with two ways a DEM engine would use the calibrated law:
+
+- **local** (``variant="hydrostatic"``, what a tabulated engine does): each contact is the
+  hydrostatic cell at its own plane distance, F_k = F_law(w_k);
+- **particle** (``variant="particle"``, Option L with one R_eq per particle): each face carries
+  R_eq² σy f(w_k/R_eq) with the particle's R_eq solved from its virial,
+  4π R_p0³ J p(J) = Σ_faces F_k w_k, J = (R_eq/R_p0)³ (M-35, M-36), by bisection (the left side
+  grows and the right side falls as R_eq decreases).
+
+Both see only each contact's own distance: a wall that has not reached the particle's initial
+radius carries no force, whatever the other walls do. The FEM particle, squeezed along x, bulges
+against walls held at ρ = 1 (closed die). ``triaxial_errors.csv`` lists per path and wall the
+median and maximum of |F_law/F_FEM − 1| over the rows where the fastest wall is in
+ρ ∈ [0.78, 0.98] (closed die: [0.6, 0.98]) and the FEM wall force exceeds 1 % of its largest value.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from dem_contact import bulk, hydrostatic
+
+from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS
+from .fem_data import dataset_curve, quick_triaxial
+from .hydrostatic_comparison import write_csv
+from .plotting import pyplot, save
+from .pressure_model import proposed_master_curve
+
+AXES = "xyz"
+WINDOWS = {"closed_die": (0.6, 0.98)}
+DEFAULT_WINDOW = (0.78, 0.98)
+
+
+def master_curve_of(name, parameters, case=TRIAXIAL_CASE):
+    """f(r̄) = F̄/σy of a calibrated Frenning model or of the proposal, vectorised in r̄."""
+    def frenning(r_bar):
+        r = np.maximum(r_bar, hydrostatic.R_BAR_FULL_DENSITY)
+        return hydrostatic.scaled_force(r, parameters["alpha"], parameters.get("beta", 0.0),
+                                        hardening=name != "Model A")
+
+    def proposed(r_bar):
+        r = np.maximum(r_bar, hydrostatic.R_BAR_FULL_DENSITY)
+        options = {k: v for k, v in parameters.items()}
+        return proposed_master_curve(r, 1.0 - np.pi / (6.0 * r**3), case.modulus_ratio, **options)[0]
+
+    return proposed if name.startswith("Proposed") else frenning
+
+
+def particle_forces(master_curve, walls, case=TRIAXIAL_CASE, iterations=80):
+    """Face forces [N] (rows, 3) of one particle with its own R_eq between walls ``walls`` (rows, 3) [m].
+
+    Bisection on R_eq/R_p0 ∈ [J_min^(1/3), 1] of 4π R_p0³ J p(J) = Σ_k 2 F_k w_k (two faces per axis).
+    """
+    walls = np.atleast_2d(np.asarray(walls, dtype=np.float64))
+    radius, sigma = case.radius, case.yield_stress
+    kappa = case.bulk_modulus
+
+    def faces(ratio):
+        req = ratio[:, None] * radius
+        r_bar = walls / req
+        force = np.where(r_bar < 1.0, sigma * req**2 * master_curve(np.minimum(r_bar, 1.0)), 0.0)
+        return force
+
+    def excess(ratio):  # grows as the ratio falls
+        J = ratio**3
+        virial = 2.0 * np.sum(faces(ratio) * walls, axis=1)
+        return 4.0 * np.pi * radius**3 * bulk.kirchhoff_pressure(J, kappa) - virial
+
+    low = np.full(walls.shape[0], np.cbrt(0.5))
+    high = np.ones(walls.shape[0])
+    for _ in range(iterations):
+        mid = 0.5 * (low + high)
+        positive = excess(mid) >= 0.0
+        low = np.where(positive, mid, low)
+        high = np.where(positive, high, mid)
+    return faces(0.5 * (low + high))
+
+
+def local_forces(law, walls):
+    """Face forces [N] (rows, 3) of the stateless law: each wall on its own."""
+    walls = np.atleast_2d(walls)
+    return np.stack([law.wall_force(walls[:, k]) for k in range(3)], axis=1)
+
+
+def path_histories(data_dir, quick_dir=None, n=6):
+    """The FEM history of each triaxial path: the dataset's, else a quick run at level n (if ``quick_dir``)."""
+    histories = {}
+    for name, rates in TRIAXIAL_PATHS.items():
+        stem = f"triaxial_{name}_nu0.30_sy100"
+        curve = dataset_curve(stem, data_dir)
+        if curve is not None:
+            histories[name] = (curve.history, curve.source)
+        elif quick_dir is not None:
+            to = 0.6 if name == "closed_die" else 0.78
+            history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(quick_dir) / f"{stem}_n{n}", to)
+            loaded = history["time"] > 0.0
+            histories[name] = ({k: v[loaded] for k, v in history.items()}, f"quick run n={n}")
+    return histories
+
+
+def predictions(history, calibrations):
+    """Dict of law label -> face forces (rows, 3) along the FEM path."""
+    from .candidates import candidate
+
+    walls = np.stack([history[f"wall_position_{a}"] for a in AXES], axis=1)
+    out = {}
+    for name in ("Model A+G", "Proposed (P-1)"):
+        parameters = calibrations[name].parameters
+        law = candidate(name).law(TRIAXIAL_CASE, parameters)
+        out[f"{name}, local"] = local_forces(law, walls)
+        out[f"{name}, particle R_eq"] = particle_forces(master_curve_of(name, parameters), walls)
+    return out
+
+
+def error_rows(histories, calibrations):
+    rows = []
+    for path, (history, source) in histories.items():
+        window = WINDOWS.get(path, DEFAULT_WINDOW)
+        fastest = np.min(np.stack([history[f"relative_position_{a}"] for a in AXES], axis=1), axis=1)
+        inside = (fastest >= window[0]) & (fastest <= window[1])
+        for label, forces in predictions(history, calibrations).items():
+            for k, axis in enumerate(AXES):
+                fem = history[f"force_{axis}"]
+                use = inside & (fem > 0.01 * fem.max())
+                if not np.any(use):
+                    continue
+                errors = np.abs(forces[use, k] / fem[use] - 1.0)
+                rows.append({"path": path, "law": label, "wall": axis, "fem_source": source,
+                             "rows": int(use.sum()), "median": float(np.median(errors)),
+                             "max": float(np.max(errors)),
+                             "fem_force_end": float(fem[inside][-1]) if np.any(inside) else float("nan"),
+                             "law_force_end": float(forces[inside, k][-1]) if np.any(inside) else float("nan")})
+    return rows
+
+
+LAW_LINES = {"Model A+G, local": "--", "Model A+G, particle R_eq": ":",
+             "Proposed (P-1), local": "-.", "Proposed (P-1), particle R_eq": (0, (5, 1, 1, 1, 1, 1))}
+"""Line style of each law variant in :func:`plot` (colour = wall)."""
+
+
+def plot(histories, calibrations, path):
+    """Per path: the three wall forces of the FEM and of the law variants against the fastest wall's ρ."""
+    plt = pyplot()
+    figure, axes = plt.subplots(1, max(1, len(histories)), figsize=(5 * max(1, len(histories)), 4.2))
+    axes = np.atleast_1d(axes)
+    colours = {"x": "k", "y": "#1f77b4", "z": "#d62728"}
+    for axis, (name, (history, source)) in zip(axes, histories.items()):
+        fastest = np.min(np.stack([history[f"relative_position_{a}"] for a in AXES], axis=1), axis=1)
+        for k, a in enumerate(AXES):
+            axis.plot(fastest, history[f"force_{a}"], color=colours[a], lw=(3.4, 2.4, 1.6)[k], alpha=0.45,
+                      label=f"FEM F_{a}")
+        for label, forces in predictions(history, calibrations).items():
+            style = {"ls": LAW_LINES[label], "lw": 1.1}
+            for k, a in enumerate(AXES):
+                axis.plot(fastest, forces[:, k], color=colours[a], **style,
+                          label=label if a == "x" else None)
+        rates = ":".join(f"{r:g}" for r in TRIAXIAL_PATHS[name])
+        axis.set(yscale="log", ylim=(1.0, None), xlabel="ρ of the fastest wall (x)", ylabel="F [N]",
+                 title=f"{name.replace('_', ' ')} (rates {rates}), {source}")
+        axis.set_xlim(fastest.min(), 1.0)
+        axis.invert_xaxis()
+    axes[0].legend(fontsize=6.5, loc="upper left", handlelength=3.5)
+    return save(figure, path)
+
+
+def compare(calibrations, data_dir, out_dir, quick_dir=None, n=6):
+    """Run the triaxial comparison; write ``triaxial_errors.csv`` and ``triaxial_forces.png``."""
+    histories = path_histories(data_dir, quick_dir, n)
+    rows = error_rows(histories, calibrations)
+    write_csv(Path(out_dir) / "triaxial_errors.csv", rows)
+    figure = plot(histories, calibrations, Path(out_dir) / "triaxial_forces.png") if histories else None
+    return rows, figure, {name: source for name, (_, source) in histories.items()}
