@@ -24,6 +24,7 @@ from .element import ElementReference, Solid, hourglass_moduli
 from .material import VOLUMETRIC_FUNCTIONS, Material, MaterialState, volumetric_pressure
 from .mesh import HexMesh, OctantMesh, hexahedron_volumes, octant_mesh, scaled_jacobians
 from .solver import Output, RunResult, Simulation
+from .quality import QualityWarning, force_smoothness, quality_warnings
 from .scenes import COLUMN_DOCS, COLUMNS, Scene, hydrostatic, triaxial
 from .surface import ContactSurface, outer_faces
 from .fields import FrameWriter, element_fields
@@ -40,6 +41,7 @@ __all__ = [
     "MaterialState",
     "OctantMesh",
     "Output",
+    "QualityWarning",
     "RunResult",
     "Scene",
     "Simulation",
@@ -47,11 +49,13 @@ __all__ = [
     "VOLUMETRIC_FUNCTIONS",
     "WallSchedule",
     "element_fields",
+    "force_smoothness",
     "hexahedron_volumes",
     "hydrostatic",
     "hourglass_moduli",
     "octant_mesh",
     "outer_faces",
+    "quality_warnings",
     "scaled_jacobians",
     "triaxial",
     "volumetric_pressure",

@@ -17,7 +17,7 @@ lateral walls held at first contact (they touch the particle from the start)::
 :meth:`Scene.run` writes a run directory (``densecontact.io``): ``run.json`` (every parameter),
 ``history.csv`` appended row by row (a killed run leaves a valid prefix), ``history.npz``,
 ``checkpoint.npz`` written atomically every ``checkpoint_interval`` seconds, ``outcome.json``
-(status, wall time, steps), and with ``frames`` > 0 ``frames/*.vtu`` + ``frames.pvd``
+(status, wall time, steps, the quality warnings of :mod:`fem_reference.quality`), and with ``frames`` > 0 ``frames/*.vtu`` + ``frames.pvd``
 (:mod:`fem_reference.fields`). ``run(out, resume=True)`` continues from the last checkpoint and
 gives the same history, bit for bit, as an uninterrupted run.
 
@@ -30,6 +30,7 @@ import json
 import math
 import tempfile
 import time as wall_clock
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,7 @@ from densecontact.progress import progress_bar
 from .fields import FrameWriter
 from .material import Material
 from .mesh import OctantMesh, octant_mesh
+from .quality import QualityWarning, quality_warnings
 from .solver import Output, Simulation
 from .surface import ContactSurface
 from .walls import WallSchedule
@@ -312,7 +314,7 @@ class _Run:
         bar = progress_bar(scene.outputs, f"fem_reference {scene.kind}", unit="output", enabled=progress)
         bar.update(self.next_output - 1)
         started = last_checkpoint = wall_clock.perf_counter()
-        status = "interrupted"
+        status, flagged = "interrupted", []
         try:
             while self.next_output <= scene.outputs:
                 target = end * self.next_output / scene.outputs
@@ -330,6 +332,7 @@ class _Run:
                     last_checkpoint = now
             status = "finished"
             self._checkpoint(self.elapsed + wall_clock.perf_counter() - started)
+            flagged = quality_warnings(self.history.as_arrays())
         except Exception as error:  # DivergenceError and anything else: keep what was written
             status = f"failed: {error}"
             raise
@@ -339,7 +342,10 @@ class _Run:
             io.atomic_write_json(self.directory / "outcome.json", {
                 "status": status, "steps": sim.step, "rows": len(self.history),
                 "wall_time_seconds": self.elapsed + wall_clock.perf_counter() - started,
+                "warnings": flagged,
             })
+        for message in flagged:
+            warnings.warn(f"{self.directory}: {message}", QualityWarning, stacklevel=3)
         return self.history.as_arrays()
 
     def _checkpoint(self, elapsed):

@@ -1,5 +1,6 @@
 """Scenes of fem_reference: contact areas, history columns, resume, CLI, frames, bad input."""
 
+import json
 import math
 
 import numpy as np
@@ -11,6 +12,7 @@ from fem_reference import (
     triaxial,
 )
 from fem_reference.__main__ import main
+from fem_reference.quality import quality_warnings
 
 R = 0.5e-3
 PLASTIC = Material(E=10e9, nu=0.3, yield_stress=100e6)
@@ -86,7 +88,8 @@ def test_hydrostatic_history_holds_full_particle_values(tmp_path):
     assert np.all(np.abs(h["energy_balance_error"][late]) < 1e-2)
     assert np.array_equal(h["time"], io.read_history(tmp_path / "run")["time"])
     assert io.read_run_json(tmp_path / "run")["parameters"]["scene"]["kind"] == "hydrostatic"
-    assert '"finished"' in (tmp_path / "run" / "outcome.json").read_text()
+    outcome = json.loads((tmp_path / "run" / "outcome.json").read_text())
+    assert outcome["status"] == "finished" and outcome["warnings"] == quality_warnings(h)
 
 
 class Interrupt(Exception):
@@ -200,3 +203,27 @@ def test_scene_walls_start_at_rest_and_join_the_constant_rate_smoothly():
     assert velocity(5 * T1) == pytest.approx(velocity(9 * T1), rel=1e-9)  # constant rate after
     assert walls.position(10 * T1) / R == pytest.approx([0.8, 0.9, 1.0], rel=1e-12)
     assert walls.max_speed() == pytest.approx(np.abs(velocity(5 * T1)).max(), rel=1e-6)
+
+
+def _synthetic_history(force):
+    rho = np.linspace(1.0, 0.78, force.size)
+    return {
+        "relative_position_x": rho, "force_x": force, "relative_density": 0.5 + 0.4 * (1.0 - rho),
+        "hourglass_to_internal": np.full(rho.size, 0.01), "kinetic_to_internal": np.full(rho.size, 1e-3),
+    }
+
+
+def test_quality_check_accepts_a_smooth_curve_and_flags_steps_and_drops():
+    from fem_reference.quality import force_smoothness, quality_warnings
+
+    rho = np.linspace(1.0, 0.78, 441)
+    smooth = 100.0 * (1.0 - rho) ** 2 + 1.0
+    assert force_smoothness(_synthetic_history(smooth)) == (0.0, pytest.approx(0.0, abs=1e-12))
+    assert quality_warnings(_synthetic_history(smooth)) == []
+    stepped = smooth * (1.0 + 0.05 * (np.arange(rho.size) % 40 == 0))  # a 5 % spike every 40 rows
+    drop, roughness = force_smoothness(_synthetic_history(stepped))
+    assert drop == pytest.approx(0.05 / 1.05, rel=0.05) and roughness > 0.03
+    messages = quality_warnings(_synthetic_history(stepped))
+    assert [m.split(" =")[0] for m in messages] == ["force_drop", "force_roughness"]
+    fast = _synthetic_history(smooth) | {"kinetic_to_internal": np.full(rho.size, 0.05)}
+    assert quality_warnings(fast) == ["kinetic_to_internal = 0.05 exceeds 0.01"]

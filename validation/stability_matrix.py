@@ -5,7 +5,10 @@ Every row ends in one of four outcomes:
 ``passed``
     the run finished and every "silently wrong" check below holds;
 ``detected``
-    the code stopped with ``densecontact.DivergenceError`` (a divergence it noticed itself);
+    the code stopped with ``densecontact.DivergenceError`` (a divergence it noticed itself), or,
+    for an FEM run, every failed check below is one that the scene's own end-of-run quality check
+    reports (``fem_reference.quality``: written to ``outcome.json`` and raised as a
+    ``QualityWarning``), so the user is told that the curve is no good reference;
 ``refused``
     the code refused the set-up with a ``ValueError`` naming the parameter (bad or unstable input);
 ``SILENTLY WRONG``
@@ -44,6 +47,8 @@ import numpy as np
 
 from dem_contact import FrenningLaw, tabulate
 from densecontact import DivergenceError
+from fem_reference import force_smoothness
+from fem_reference.quality import LIMITS as QUALITY_LIMITS, quality_measures
 
 from .cases import HYDROSTATIC_CASES, RADIUS, Case
 from .hydrostatic_comparison import write_csv
@@ -78,21 +83,20 @@ def _verdict(failures):
     return "passed" if not failures else "SILENTLY WRONG"
 
 
+_SCENE_CHECKS = {"hg/IE end": "hourglass_to_internal", "force drop": "force_drop", "roughness": "force_roughness"}
+"""The checks of :func:`fem_history_checks` that a scene itself runs at its end (fem_reference.quality)."""
+
+
+def _fem_verdict(failures, history):
+    """:func:`_verdict`, but ``detected`` when the scene's own quality check flags every failure."""
+    measures = quality_measures(history)
+    flagged = {check for check, name in _SCENE_CHECKS.items() if not measures[name] <= QUALITY_LIMITS[name]}
+    if failures and set(failures) <= flagged:
+        return "detected"
+    return _verdict(failures)
+
+
 # -- FEM -----------------------------------------------------------------------------------------
-
-def smoothness(history):
-    """(drop, roughness) of the wall force over ρ ∈ [0.78, 0.98], the stiff-case script's measures.
-
-    *drop*: largest fall of F below its running maximum; *roughness*: largest relative deviation
-    of F from a centred moving quadratic where D < 0.99 (``validation/stiff_cases_fem.py``). The
-    rows with D ≥ 0.99 are removed first, so that no quadratic straddles the genuine kink at the
-    onset of the bulk branch (at ν = 0.49 that kink alone reads as 5–16 % roughness).
-    """
-    from .stiff_cases_fem import smoothness as measure
-
-    below = np.asarray(history["relative_density"]) < 0.99
-    return measure({k: np.asarray(v)[below] for k, v in history.items()})
-
 
 def fem_history_checks(history):
     """(failures, summary) of the silently-wrong checks of a hydrostatic FEM history."""
@@ -105,7 +109,7 @@ def fem_history_checks(history):
         "energy balance": float(np.max(np.abs(h["energy_balance_error"][inside]))),
         "wall asymmetry": float(np.max(np.abs(h["force_y"][inside] / h["force_x"][inside] - 1.0))),
     }
-    measured["force drop"], measured["roughness"] = smoothness(h)
+    measured["force drop"], measured["roughness"] = force_smoothness(h)
     limits = {"hg/IE end": 0.05, "energy balance": 0.01, "wall asymmetry": 1e-3, "force drop": 0.01,
               "roughness": 0.02}
     failures = [k for k, limit in limits.items() if not measured[k] < limit]
@@ -132,7 +136,7 @@ def fem_rows(quick_curves, work_dir, n=6, data_dir=None):
                 continue
             failures, summary = fem_history_checks(shown.history)
             rows.append(Row("FEM", f"{case.label} (E/σy = {case.E / case.yield_stress:.0f}), {shown.source}",
-                            "ν = 0.49 to ρ = 0.78", _verdict(failures), summary +
+                            "ν = 0.49 to ρ = 0.78", _fem_verdict(failures, shown.history), summary +
                             (f"; failed: {', '.join(failures)}" if failures else "")))
     case = Case(0.3, 100e6)
     dense = quick_hydrostatic(case, n, Path(work_dir) / f"bulk_nu0.30_sy100_n{n}_to0.74", to=0.74)

@@ -6,7 +6,8 @@
    (rows Δρ ≈ 0.0005 apart): the *drop*, the largest fall of F below its running maximum (a
    loading curve that rings falls back; a smooth one never does), and the *roughness*, the largest
    relative deviation of F from a centred least-squares quadratic in ρ through 9 rows, where
-   D < 0.99 (the onset of the bulk branch is a genuine kink). Measured: drop 0 and roughness
+   D < 0.99 (the onset of the bulk branch is a genuine kink; ``fem_reference.force_smoothness``,
+   which every scene also runs at its end, see ``fem_reference.quality``). Measured: drop 0 and roughness
    0.6–1.1 % for ν = 0.3 and 0.45 (n = 12–24; the roughness is the steps of nodes entering
    contact); for ν = 0.49 loaded too fast (15 T₁ at n = 12, 10 T₁ at n = 8) drop 3–12 % and
    roughness 4–7 %. "Smooth" is drop < 1 % and roughness < 2 %.
@@ -30,25 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from densecontact import DivergenceError, io
-from fem_reference import Material, Simulation, hydrostatic, octant_mesh
+from fem_reference import Material, Simulation, force_smoothness as smoothness, hydrostatic, octant_mesh
 
 RADIUS = 0.5e-3
-
-
-def smoothness(history, window=9):
-    """(drop, roughness) of force_x over ρ ∈ [0.78, 0.98] (module docstring)."""
-    rho, force, density = history["relative_position_x"], history["force_x"], history["relative_density"]
-    inside = (rho >= 0.78) & (rho <= 0.98)
-    running = np.maximum.accumulate(force)
-    drop = float(((running - force)[inside] / running[inside]).max())
-    half, roughness = window // 2, 0.0
-    for i in range(half, len(rho) - half):
-        if not inside[i] or density[i] > 0.99 or force[i] <= 0.0:
-            continue
-        x, y = rho[i - half:i + half + 1] - rho[i], force[i - half:i + half + 1]
-        fit = np.polyval(np.polyfit(x, y, 2), 0.0)
-        roughness = max(roughness, abs(force[i] - fit) / force[i])
-    return drop, roughness
 
 
 def run(runs, name, material, n, to):
