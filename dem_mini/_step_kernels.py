@@ -92,7 +92,7 @@ def pair_geometry(s, radius, lengths, i, j):
     return dx, dy, dz, math.sqrt(dx * dx + dy * dy + dz * dz), radius[i] + radius[j]
 
 
-@numba.njit(**INLINE_OPTIONS)
+@numba.njit(**NUMBA_OPTIONS)  # out of line: a loop inside a prange body compiles ~2x slower
 def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighbours, lo, hi,
                         stiffness_factor, forces, stiffness):
     """The rows lo:hi of :func:`contact_forces` for the plain case: normal forces of a law without
@@ -132,6 +132,138 @@ def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighb
         stiffness[i] += k_sum
 
 
+@numba.njit(**NUMBA_OPTIONS)  # out of line, as _normal_forces_only
+def _block_forces(law_id, params, table, s, u, omega, radius, req, mass, lengths, rates, start,
+                  neighbours, lo, hi, history, tangential, contact_force, record, friction,
+                  tangential_ratio, viscous_ratio, dt, forces, stiffness, torques, virials):
+    """The rows lo:hi of :func:`contact_forces` in the general case (any law, state, damping, friction)."""
+    with_history = history.shape[0] > 0
+    with_req = req.shape[0] > 0
+    with_friction = friction > 0.0
+    with_viscous = viscous_ratio > 0.0
+    stiffness_factor = 1.0 + 3.5 * tangential_ratio if with_friction else 1.0
+    for i in range(lo, hi):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        k_sum = 0.0
+        vir = 0.0
+        dvir = 0.0
+        r_i = radius[i]
+        req_i = req[i] if with_req else r_i
+        for p in range(start[i], start[i + 1]):
+            j = neighbours[p]
+            dx, dy, dz = _separation(s, lengths, i, j)
+            d2 = dx * dx + dy * dy + dz * dz
+            r_j = radius[j]
+            reach = r_i + r_j
+            if d2 >= reach * reach:
+                if record:
+                    contact_force[p] = 0.0
+                if with_friction:
+                    tangential[p, 0] = 0.0
+                    tangential[p, 1] = 0.0
+                    tangential[p, 2] = 0.0
+                continue
+            d = math.sqrt(d2)
+            req_j = req[j] if with_req else r_j
+            state = history[p] if with_history else 0.0
+            f_n, k_n, df_dreq_i, df_dreq_j, state = engine.pair_force(
+                law_id, params, table, d, r_i, r_j, req_i, req_j, state)
+            if with_history:
+                history[p] = state
+            inv_d = 1.0 / d
+            nx = dx * inv_d
+            ny = dy * inv_d
+            nz = dz * inv_d
+            arm_i = 0.0
+            if with_req or with_friction:  # contact on the radical plane of the radii (M-38)
+                arm_i = engine.radical_plane_distance(d, r_i, r_j)
+            if with_req:
+                vir += f_n * arm_i
+                dvir += df_dreq_i * arm_i
+                virials[j, 0] += f_n * (d - arm_i)
+                virials[j, 1] += df_dreq_j * (d - arm_i)
+            k_c = stiffness_factor * k_n
+            k_sum += k_c
+            stiffness[j] += k_c
+            vx = vy = vz = v_n = 0.0
+            if with_viscous or with_friction:
+                vx = u[j, 0] - u[i, 0] - rates[0] * dx
+                vy = u[j, 1] - u[i, 1] - rates[1] * dy
+                vz = u[j, 2] - u[i, 2] - rates[2] * dz
+                if with_friction:
+                    arm_j = d - arm_i
+                    wx = arm_i * omega[i, 0] + arm_j * omega[j, 0]
+                    wy = arm_i * omega[i, 1] + arm_j * omega[j, 1]
+                    wz = arm_i * omega[i, 2] + arm_j * omega[j, 2]
+                    vx -= wy * nz - wz * ny
+                    vy -= wz * nx - wx * nz
+                    vz -= wx * ny - wy * nx
+                v_n = vx * nx + vy * ny + vz * nz
+                if with_viscous:
+                    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                    f_n = max(f_n - 2.0 * viscous_ratio * math.sqrt(m_eff * k_n) * v_n, 0.0)
+            if record:
+                contact_force[p] = f_n
+            gx = -f_n * nx
+            gy = -f_n * ny
+            gz = -f_n * nz
+            if with_friction:
+                ftx = tangential[p, 0]
+                fty = tangential[p, 1]
+                ftz = tangential[p, 2]
+                ft_n = ftx * nx + fty * ny + ftz * nz
+                k_t_dt = tangential_ratio * k_n * dt
+                ftx += k_t_dt * (vx - v_n * nx) - ft_n * nx
+                fty += k_t_dt * (vy - v_n * ny) - ft_n * ny
+                ftz += k_t_dt * (vz - v_n * nz) - ft_n * nz
+                limit = friction * f_n
+                f_t = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+                if f_t > limit:
+                    scale = limit / f_t
+                    ftx *= scale
+                    fty *= scale
+                    ftz *= scale
+                tangential[p, 0] = ftx
+                tangential[p, 1] = fty
+                tangential[p, 2] = ftz
+                gx += ftx
+                gy += fty
+                gz += ftz
+                # torques: (a_i n) x F_t on i, (-a_j n) x (-F_t) on j
+                cx = ny * ftz - nz * fty
+                cy = nz * ftx - nx * ftz
+                cz = nx * fty - ny * ftx
+                tx += arm_i * cx
+                ty += arm_i * cy
+                tz += arm_i * cz
+                torques[j, 0] += arm_j * cx
+                torques[j, 1] += arm_j * cy
+                torques[j, 2] += arm_j * cz
+            fx += gx
+            fy += gy
+            fz += gz
+            forces[j, 0] -= gx
+            forces[j, 1] -= gy
+            forces[j, 2] -= gz
+        forces[i, 0] += fx
+        forces[i, 1] += fy
+        forces[i, 2] += fz
+        stiffness[i] += k_sum
+        if with_friction:
+            torques[i, 0] += tx
+            torques[i, 1] += ty
+            torques[i, 2] += tz
+        if with_req:
+            virials[i, 0] += vir
+            virials[i, 1] += dvir
+
+
+
 @numba.njit(**PARALLEL_OPTIONS)
 def contact_forces(law_id, params, table, s, u, omega, radius, req, mass, lengths, rates,
                    start, neighbours, blocks, history, tangential, contact_force, record,
@@ -158,140 +290,18 @@ def contact_forces(law_id, params, table, s, u, omega, radius, req, mass, length
     for laws with an equivalent radius (M-35). With ``record`` the normal force of every listed
     pair is stored in ``contact_force`` (zero where there is no contact).
     """
-    with_history = history.shape[0] > 0
-    with_req = req.shape[0] > 0
-    with_friction = friction > 0.0
-    with_viscous = viscous_ratio > 0.0
-    stiffness_factor = 1.0 + 3.5 * tangential_ratio if with_friction else 1.0
-    plain = not (with_history or with_req or with_friction or with_viscous or record)
+    plain = not (history.shape[0] > 0 or req.shape[0] > 0 or friction > 0.0 or viscous_ratio > 0.0
+                 or record)
     for b in numba.prange(blocks.shape[0] - 1):
-        forces = force_parts[b]  # all zero on entry: their readers reset them after use
-        stiffness = stiffness_parts[b]
-        torques = torque_parts[b]
-        virials = virial_parts[b]
+        # the parts are all zero on entry: their readers reset them after use
         if plain:
             _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighbours,
-                                blocks[b], blocks[b + 1], stiffness_factor, forces, stiffness)
-            continue
-        for i in range(blocks[b], blocks[b + 1]):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            tx = 0.0
-            ty = 0.0
-            tz = 0.0
-            k_sum = 0.0
-            vir = 0.0
-            dvir = 0.0
-            r_i = radius[i]
-            req_i = req[i] if with_req else r_i
-            for p in range(start[i], start[i + 1]):
-                j = neighbours[p]
-                dx, dy, dz = _separation(s, lengths, i, j)
-                d2 = dx * dx + dy * dy + dz * dz
-                r_j = radius[j]
-                reach = r_i + r_j
-                if d2 >= reach * reach:
-                    if record:
-                        contact_force[p] = 0.0
-                    if with_friction:
-                        tangential[p, 0] = 0.0
-                        tangential[p, 1] = 0.0
-                        tangential[p, 2] = 0.0
-                    continue
-                d = math.sqrt(d2)
-                req_j = req[j] if with_req else r_j
-                state = history[p] if with_history else 0.0
-                f_n, k_n, df_dreq_i, df_dreq_j, state = engine.pair_force(
-                    law_id, params, table, d, r_i, r_j, req_i, req_j, state)
-                if with_history:
-                    history[p] = state
-                inv_d = 1.0 / d
-                nx = dx * inv_d
-                ny = dy * inv_d
-                nz = dz * inv_d
-                arm_i = 0.0
-                if with_req or with_friction:  # contact on the radical plane of the radii (M-38)
-                    arm_i = engine.radical_plane_distance(d, r_i, r_j)
-                if with_req:
-                    vir += f_n * arm_i
-                    dvir += df_dreq_i * arm_i
-                    virials[j, 0] += f_n * (d - arm_i)
-                    virials[j, 1] += df_dreq_j * (d - arm_i)
-                k_c = stiffness_factor * k_n
-                k_sum += k_c
-                stiffness[j] += k_c
-                vx = vy = vz = v_n = 0.0
-                if with_viscous or with_friction:
-                    vx = u[j, 0] - u[i, 0] - rates[0] * dx
-                    vy = u[j, 1] - u[i, 1] - rates[1] * dy
-                    vz = u[j, 2] - u[i, 2] - rates[2] * dz
-                    if with_friction:
-                        arm_j = d - arm_i
-                        wx = arm_i * omega[i, 0] + arm_j * omega[j, 0]
-                        wy = arm_i * omega[i, 1] + arm_j * omega[j, 1]
-                        wz = arm_i * omega[i, 2] + arm_j * omega[j, 2]
-                        vx -= wy * nz - wz * ny
-                        vy -= wz * nx - wx * nz
-                        vz -= wx * ny - wy * nx
-                    v_n = vx * nx + vy * ny + vz * nz
-                    if with_viscous:
-                        m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                        f_n = max(f_n - 2.0 * viscous_ratio * math.sqrt(m_eff * k_n) * v_n, 0.0)
-                if record:
-                    contact_force[p] = f_n
-                gx = -f_n * nx
-                gy = -f_n * ny
-                gz = -f_n * nz
-                if with_friction:
-                    ftx = tangential[p, 0]
-                    fty = tangential[p, 1]
-                    ftz = tangential[p, 2]
-                    ft_n = ftx * nx + fty * ny + ftz * nz
-                    k_t_dt = tangential_ratio * k_n * dt
-                    ftx += k_t_dt * (vx - v_n * nx) - ft_n * nx
-                    fty += k_t_dt * (vy - v_n * ny) - ft_n * ny
-                    ftz += k_t_dt * (vz - v_n * nz) - ft_n * nz
-                    limit = friction * f_n
-                    f_t = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-                    if f_t > limit:
-                        scale = limit / f_t
-                        ftx *= scale
-                        fty *= scale
-                        ftz *= scale
-                    tangential[p, 0] = ftx
-                    tangential[p, 1] = fty
-                    tangential[p, 2] = ftz
-                    gx += ftx
-                    gy += fty
-                    gz += ftz
-                    # torques: (a_i n) x F_t on i, (-a_j n) x (-F_t) on j
-                    cx = ny * ftz - nz * fty
-                    cy = nz * ftx - nx * ftz
-                    cz = nx * fty - ny * ftx
-                    tx += arm_i * cx
-                    ty += arm_i * cy
-                    tz += arm_i * cz
-                    torques[j, 0] += arm_j * cx
-                    torques[j, 1] += arm_j * cy
-                    torques[j, 2] += arm_j * cz
-                fx += gx
-                fy += gy
-                fz += gz
-                forces[j, 0] -= gx
-                forces[j, 1] -= gy
-                forces[j, 2] -= gz
-            forces[i, 0] += fx
-            forces[i, 1] += fy
-            forces[i, 2] += fz
-            stiffness[i] += k_sum
-            if with_friction:
-                torques[i, 0] += tx
-                torques[i, 1] += ty
-                torques[i, 2] += tz
-            if with_req:
-                virials[i, 0] += vir
-                virials[i, 1] += dvir
+                                blocks[b], blocks[b + 1], 1.0, force_parts[b], stiffness_parts[b])
+        else:
+            _block_forces(law_id, params, table, s, u, omega, radius, req, mass, lengths, rates, start,
+                          neighbours, blocks[b], blocks[b + 1], history, tangential, contact_force,
+                          record, friction, tangential_ratio, viscous_ratio, dt, force_parts[b],
+                          stiffness_parts[b], torque_parts[b], virial_parts[b])
 
 
 @numba.njit(**PARALLEL_OPTIONS)
