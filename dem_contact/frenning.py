@@ -32,6 +32,7 @@ from . import _frenning_kernels as kernels
 from . import _frenning_layout as layout
 from . import bulk, engine, hydrostatic
 from ._arrays import finite as _finite
+from ._arrays import side_arguments
 from ._geometry_kernels import R_BAR_FULL_DENSITY
 from .laws import ScaledForceLaw
 
@@ -215,14 +216,8 @@ class FrenningLaw(ScaledForceLaw):
         ``plane_distance`` r [m] from the centre to the contact plane, the particle's current
         ``equivalent_radius`` R_eq [m] and initial ``radius`` R_p0 (default ``self.radius``).
         """
-        r, req = np.broadcast_arrays(
-            _finite("plane_distance", plane_distance), _finite("equivalent_radius", equivalent_radius)
-        )
-        radius = self.radius if radius is None else checks.positive("radius", radius)
-        if np.any(req <= 0.0):
-            raise ValueError("equivalent_radius must be in (0, inf)")
-        flat = [np.ascontiguousarray(a.ravel(), dtype=np.float64) for a in (r, np.full(r.shape, radius), req)]
-        return tuple(out.reshape(r.shape) for out in kernels.particle_sides(self.params, *flat))
+        flat, shape = side_arguments(plane_distance, equivalent_radius, self.radius if radius is None else radius)
+        return tuple(out.reshape(shape) for out in kernels.particle_sides(self.params, *flat))
 
     def update_equivalent_radius(self, virial, equivalent_radius, dvirial_dreq=0.0, radius=None):
         """New R_eq [m] from the contact ``virial`` S = sum F_c r_c [N m] (engine update, vectorised).

@@ -41,6 +41,7 @@ from . import _frenning_kernels as kernels
 from . import _frenning_layout as layout
 from . import _table_kernels, bulk, engine, hydrostatic
 from ._arrays import finite as _finite
+from ._arrays import side_arguments
 from ._geometry_kernels import CORNER_COEFFICIENT, R_BAR_FULL_DENSITY, R_BAR_IMPINGEMENT, porosity
 from .laws import ContactLaw
 from ._master_curve_kernels import FIRST_YIELD_PRESSURE
@@ -333,14 +334,8 @@ class TabulatedParticleLaw(ContactLaw):
 
         The tabulated twin of :meth:`dem_contact.FrenningLaw.local_force` (same arguments).
         """
-        r, req = np.broadcast_arrays(
-            _finite("plane_distance", plane_distance), _finite("equivalent_radius", equivalent_radius)
-        )
-        radius = self.radius if radius is None else checks.positive("radius", radius)
-        if np.any(req <= 0.0):
-            raise ValueError("equivalent_radius must be in (0, inf)")
-        flat = [np.ascontiguousarray(a.ravel(), dtype=np.float64) for a in (r, np.full(r.shape, radius), req)]
-        return tuple(out.reshape(r.shape) for out in _table_kernels.tabulated_particle_sides(self.table, *flat))
+        flat, shape = side_arguments(plane_distance, equivalent_radius, self.radius if radius is None else radius)
+        return tuple(out.reshape(shape) for out in _table_kernels.tabulated_particle_sides(self.table, *flat))
 
     def update_equivalent_radius(self, virial, equivalent_radius, dvirial_dreq=0.0, radius=None):
         """New R_eq [m] from the contact virial: the exact law's update (see :class:`FrenningLaw`)."""

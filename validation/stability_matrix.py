@@ -48,7 +48,7 @@ import numpy as np
 from dem_contact import FrenningLaw, tabulate
 from densecontact import DivergenceError
 from fem_reference import force_smoothness
-from fem_reference.quality import LIMITS as QUALITY_LIMITS, quality_measures
+from fem_reference.quality import LIMITS as QUALITY_LIMITS
 
 from .cases import HYDROSTATIC_CASES, RADIUS, Case
 from .hydrostatic_comparison import write_csv
@@ -84,14 +84,13 @@ def _verdict(failures):
 
 
 _SCENE_CHECKS = {"hg/IE end": "hourglass_to_internal", "force drop": "force_drop", "roughness": "force_roughness"}
-"""The checks of :func:`fem_history_checks` that a scene itself runs at its end (fem_reference.quality)."""
+"""The checks of :func:`fem_history_checks` that a scene itself runs at its end, with the same
+measure and limit (``fem_reference.quality``)."""
 
 
-def _fem_verdict(failures, history):
+def _fem_verdict(failures):
     """:func:`_verdict`, but ``detected`` when the scene's own quality check flags every failure."""
-    measures = quality_measures(history)
-    flagged = {check for check, name in _SCENE_CHECKS.items() if not measures[name] <= QUALITY_LIMITS[name]}
-    if failures and set(failures) <= flagged:
+    if failures and set(failures) <= set(_SCENE_CHECKS):
         return "detected"
     return _verdict(failures)
 
@@ -110,8 +109,9 @@ def fem_history_checks(history):
         "wall asymmetry": float(np.max(np.abs(h["force_y"][inside] / h["force_x"][inside] - 1.0))),
     }
     measured["force drop"], measured["roughness"] = force_smoothness(h)
-    limits = {"hg/IE end": 0.05, "energy balance": 0.01, "wall asymmetry": 1e-3, "force drop": 0.01,
-              "roughness": 0.02}
+    scene = {check: QUALITY_LIMITS[name] for check, name in _SCENE_CHECKS.items()}
+    limits = {"hg/IE end": scene["hg/IE end"], "energy balance": 0.01, "wall asymmetry": 1e-3,
+              "force drop": scene["force drop"], "roughness": scene["roughness"]}
     failures = [k for k, limit in limits.items() if not measured[k] < limit]
     if not measured["min scaled J"] > 0.0:
         failures.append("min scaled J")
@@ -136,7 +136,7 @@ def fem_rows(quick_curves, work_dir, n=6, data_dir=None):
                 continue
             failures, summary = fem_history_checks(shown.history)
             rows.append(Row("FEM", f"{case.label} (E/σy = {case.E / case.yield_stress:.0f}), {shown.source}",
-                            "ν = 0.49 to ρ = 0.78", _fem_verdict(failures, shown.history), summary +
+                            "ν = 0.49 to ρ = 0.78", _fem_verdict(failures), summary +
                             (f"; failed: {', '.join(failures)}" if failures else "")))
     case = Case(0.3, 100e6)
     dense = quick_hydrostatic(case, n, Path(work_dir) / f"bulk_nu0.30_sy100_n{n}_to0.74", to=0.74)
