@@ -173,9 +173,8 @@ def side_from_master_curve(params, f, df, plane_distance, radius, req):
     force = sigma * req * req * f
     force_slope = sigma * req * df
     req_slope = sigma * (2.0 * req * f - plane_distance * df)
-    rho = plane_distance / radius
-    if rho < params[SWITCH_RADIUS]:
-        bulk, bulk_slope = bulk_scaled_force(params, rho)
+    if plane_distance < params[SWITCH_RADIUS] * radius:  # rho = r / R_p0 below r_bar_sw
+        bulk, bulk_slope = bulk_scaled_force(params, plane_distance / radius)
         if sigma * radius * radius * bulk > force:
             return sigma * radius * radius * bulk, sigma * radius * bulk_slope, 0.0
     return force, force_slope, req_slope

@@ -44,17 +44,19 @@ def tabulated_scaled_force(table, rho):
     if rho <= table[1]:
         return table[2] + table[3] * (rho - table[1]), table[3]
     t = math.sqrt(1.0 - rho)
-    n_cells = int(table[4])
+    # every index below is clamped at 0: numba then drops its negative-index wrap-around code
+    n_cells = max(int(table[4]), 1)
     first = HEADER + n_cells
     last = first + SEGMENT * (int(table[0]) - 1)
-    segment = first + SEGMENT * int(table[HEADER + min(int(t * table[5]), n_cells - 1)])
+    cell = max(min(int(t * table[5]), n_cells - 1), 0)
+    segment = first + SEGMENT * max(int(table[HEADER + cell]), 0)
     while segment < last and t > table[segment + T_END]:
         segment += SEGMENT
     inverse_step = table[segment + INVERSE_STEP]
     s = (t - table[segment + T_START]) * inverse_step
-    index = min(max(int(s), 0), int(table[segment + N_INTERVALS]) - 1)
+    index = max(min(int(s), int(table[segment + N_INTERVALS]) - 1), 0)
     s -= index
-    node = int(table[segment + NODE_OFFSET]) + 2 * index
+    node = max(int(table[segment + NODE_OFFSET]), 0) + 2 * index
     value0, slope0, value1, slope1 = table[node], table[node + 1], table[node + 2], table[node + 3]
     difference = value1 - value0
     quadratic = 3.0 * difference - 2.0 * slope0 - slope1
@@ -75,7 +77,7 @@ def tabulated_side(table, plane_distance, radius):
 @numba.njit(**INLINE_OPTIONS)
 def particle_parameters(table):
     """The Frenning ``params`` a per-particle table carries after its nodes, as a tuple."""
-    return parameter_tuple(table, table.size - N_PARAMS)
+    return parameter_tuple(table, max(table.size - N_PARAMS, 0))  # >= 0: no wrap-around code
 
 
 @numba.njit(**INLINE_OPTIONS)

@@ -36,11 +36,20 @@ inlined branch each; and the exact Frenning kernels, which are large, are called
 the parameters as a tuple of floats (a value: no reference counting), never with an array.
 ``tests/test_dem_contact_engine.py`` checks that an engine-shaped loop over :func:`pair_force`
 compiles without any per-pair reference counting.
+
+The out-of-line exact kernels are compiled with FMA contraction (``CONTRACT_OPTIONS``, the one
+fast-math flag that keeps NaN and inf semantics), whatever the options of the engine that calls
+them: their cost is the two Horner chains per contact side of the stage-1 area, which FMA halves.
+Indices into constant and table arrays are clamped at 0 wherever they are computed, which lets
+numba drop its negative-index wrap-around code from the hot path. Measured on the benchmark's
+contacts, one core: the call out of line costs about 4 ns per pair, the two sides' stage-1
+areas about 9.5 ns (of 2.6 ns for a whole Hertz pair), which bounds how close the exact
+per-particle law can come to Hertz.
 """
 
 import numba
 
-from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS
+from densecontact.numba_options import CONTRACT_OPTIONS, INLINE_OPTIONS
 
 from . import _frenning_kernels
 from ._baseline_kernels import contact_circle_force, hertz, thornton_ning
@@ -114,6 +123,10 @@ def _two_sided(law_id, params, d, radius_i, radius_j, req_i, req_j):
         # both sides are the same contact (equal particles): evaluate it once, at the mid-plane
         force, slope, dreq = _exact_side(law_id, params, 0.5 * d, radius_i, req_i)
         return force, -0.5 * slope, 0.5 * dreq, 0.5 * dreq
+    if radius_i == radius_j:  # the mid-plane, seen by particles with different R_eq
+        force_i, slope_i, dreq_i = _exact_side(law_id, params, 0.5 * d, radius_i, req_i)
+        force_j, slope_j, dreq_j = _exact_side(law_id, params, 0.5 * d, radius_j, req_j)
+        return 0.5 * (force_i + force_j), -0.25 * (slope_i + slope_j), 0.5 * dreq_i, 0.5 * dreq_j
     r_i = radical_plane_distance(d, radius_i, radius_j)
     r_j = d - r_i
     force_i, slope_i, dreq_i = _exact_side(law_id, params, r_i, radius_i, req_i)
@@ -122,13 +135,13 @@ def _two_sided(law_id, params, d, radius_i, radius_j, req_i, req_j):
     return 0.5 * (force_i + force_j), stiffness, 0.5 * dreq_i, 0.5 * dreq_j
 
 
-@numba.njit(**NUMBA_OPTIONS)
+@numba.njit(**CONTRACT_OPTIONS)
 def _exact_pair(law_id, params, d, radius_i, radius_j, req_i, req_j):
     """:func:`_two_sided` for the exact Frenning laws, out of line (``params`` as a tuple)."""
     return _two_sided(law_id, params, d, radius_i, radius_j, req_i, req_j)
 
 
-@numba.njit(**NUMBA_OPTIONS)
+@numba.njit(**CONTRACT_OPTIONS)
 def _exact_wall(law_id, params, distance, radius, req):
     """(F, dF/d(overlap), dF/dR_eq) of an exact Frenning wall contact, out of line (tuple ``params``)."""
     force, slope, dreq = _exact_side(law_id, params, distance, radius, req)

@@ -279,6 +279,13 @@ class TabulatedParticleLaw(ContactLaw):
     ``wall_stiffness`` and ``equivalent_radius`` return the exact hydrostatic solution, as those
     of the particle variant do; :meth:`local_force` is the tabulated side kernel.
 
+    Cost: one table look-up per side instead of the exact master curve. With the default pressure
+    model the exact side (a square root, a division and two short Horner chains, see
+    ``dem_contact._geometry_kernels.stage_one_area``) is as cheap as the look-up, so this law pays
+    off only where the exact curve is expensive: the cavity pressure model (a logarithm and a
+    square root per side) and states after impingement (a cube root, a logarithm).
+    ``validation/bench_dem_contact.py`` prints both.
+
     Attributes
     ----------
     source : FrenningLaw

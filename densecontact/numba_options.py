@@ -13,6 +13,11 @@ Use::
 ``INLINE_OPTIONS`` is for small scalar functions that engines inline into their loops (contact
 laws): numba inlines them at the IR level, so a law chosen by an integer id costs one branch.
 ``PARALLEL_OPTIONS`` adds ``parallel=True`` for kernels that use ``numba.prange``.
+``CONTRACT_OPTIONS`` adds the single fast-math flag ``contract``, which lets LLVM fuse a multiply
+and an add into one FMA instruction (one rounding instead of two) and nothing else: NaN and inf
+keep their IEEE meaning, so the divergence checks still work. It is for out-of-line kernels
+dominated by polynomial evaluation (the exact Frenning sides), where it halves the floating-point
+work; results change in the last bit only.
 
 **Cache location.** numba decides whether a cached kernel is stale from the timestamp of the file
 that defines it only, so an engine kernel in ``dem_mini`` that inlines a law from ``dem_contact``
@@ -33,6 +38,7 @@ import numba
 NUMBA_OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 INLINE_OPTIONS = {**NUMBA_OPTIONS, "inline": "always"}
 PARALLEL_OPTIONS = {**NUMBA_OPTIONS, "parallel": True}
+CONTRACT_OPTIONS = {**NUMBA_OPTIONS, "fastmath": {"contract"}}
 
 _PACKAGES = ("densecontact", "dem_contact", "dem_mini", "fem_reference")
 

@@ -15,7 +15,8 @@ from scipy.integrate import quad
 from dem_contact import FrenningLaw, hydrostatic
 from dem_contact import _frenning_kernels as kernels
 from dem_contact._frenning_layout import ALPHA, BETA, PRESSURE_MODEL
-from dem_contact._geometry_kernels import truncated_radius_excess, truncated_radius_guess
+from dem_contact import _geometry_kernels as geometry
+from dem_contact._geometry_kernels import stage_one_area
 
 R1 = hydrostatic.R_BAR_IMPINGEMENT
 RD = hydrostatic.R_BAR_FULL_DENSITY
@@ -67,25 +68,40 @@ def _fifty_digit_excess(strain):
         return y
 
 
+def _fifty_digit_area(strain):
+    """A_bar and dA_bar/dr_bar of stage 1 from the 50-digit y: (M-10) and the slope of (M-7)."""
+    with decimal.localcontext() as context:
+        context.prec = 50
+        e, y = decimal.Decimal(strain), _fifty_digit_excess(strain)
+        pi = decimal.Decimal("3.14159265358979323846264338327950288419716939937511")
+        big, r_bar = 1 + y, 1 - e
+        chord = (y + e) * (2 + y - e)
+        radius_slope = decimal.Decimal("0.75") * chord / (big * (big - decimal.Decimal("1.5") * r_bar))
+        return pi * chord, 2 * pi * (big * radius_slope - r_bar)
+
+
 @numba.njit(cache=True)
-def _excess_and_guess(strain):
+def _stage_one_areas(strain):
     out = np.empty((strain.size, 2))
     for k in range(strain.size):
-        out[k, 0] = truncated_radius_excess(strain[k])
-        out[k, 1] = truncated_radius_guess(strain[k])
+        out[k, 0], out[k, 1] = stage_one_area(strain[k])
     return out
 
 
-def test_stage_one_cubic_kernel_is_exact_to_round_off_and_its_guess_within_its_bound():
-    """The fold-aware guess is within 4.3e-7 and one Halley step leaves only round-off (a few ulp),
-    down to tiny strains (relative precision kept) and up to impingement (next to the fold)."""
-    strain = np.concatenate([np.geomspace(1e-14, 1e-2, 25), np.linspace(0.0, 1.0, 121)[1:] * (1.0 - R1)])
-    out = _excess_and_guess(strain)
-    reference = [_fifty_digit_excess(e) for e in strain]
-    error = [abs(float((decimal.Decimal(v) - ref) / ref)) for v, ref in zip(out[:, 0], reference)]
-    guess = [abs(float((decimal.Decimal(v) - ref) / ref)) for v, ref in zip(out[:, 1], reference)]
-    assert max(error) <= 4 * np.finfo(float).eps and max(guess) <= 4.3e-7
-    assert _excess_and_guess(np.zeros(1))[0, 0] == 0.0
+def test_stage_one_area_kernel_is_exact_to_round_off():
+    """The piecewise polynomials in w = sqrt(e_f - e) leave only round-off (a few ulp) in A_bar and
+    dA_bar/dr_bar, down to tiny strains (relative precision kept) and up to impingement (next to
+    the fold, where the slope grows like 1/w), including every interval edge."""
+    edges = geometry._FOLD_STRAIN - (geometry._W_IMPINGEMENT + np.arange(17) / geometry._INVERSE_WIDTH) ** 2
+    strain = np.concatenate([
+        np.geomspace(1e-14, 1e-2, 25), np.linspace(0.0, 1.0, 301)[1:] * (1.0 - R1), np.clip(edges[1:-1], 0, None),
+    ])
+    out = _stage_one_areas(strain)
+    for column in (0, 1):
+        reference = [_fifty_digit_area(e)[column] for e in strain]
+        error = [abs(float((decimal.Decimal(v) - ref) / ref)) for v, ref in zip(out[:, column], reference)]
+        assert max(error) <= 8 * np.finfo(float).eps, (column, max(error))
+    assert _stage_one_areas(np.zeros(1))[0, 0] == 0.0
 
 
 def test_volume_of_the_truncated_sphere_is_the_particle_volume():

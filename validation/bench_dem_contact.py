@@ -10,7 +10,7 @@ Prints, from one run on this machine:
    hydrostatic (root-solving) kernel, the tabulated kernel and Hertz, each called through
    ``dem_contact.engine.pair_force`` inside one numba loop over the same contacts (and the tabulated
    law once more through the one-array ``engine.tabulated_pair_force``); medians of repeats, and
-   ratios to Hertz;
+   ratios to Hertz (and the per-particle law with the cavity pressure model, exact and tabulated);
 2. the R_eq update on a simple-cubic cell: fixed-point iteration (S' = 0) against the linearised
    update, from a cold start and along a gradual compression;
 3. accuracy figures: the tabulated law against its stated bound, the bulk-switch effect, the
@@ -20,7 +20,8 @@ Contacts: monodisperse pairs (R = 0.5 mm, E = 10 GPa, nu = 0.3, sigma_y = 100 MP
 not touching (a neighbour list with a skin), the others at plane distances rho = r / R drawn as
 1 - |N(0, 0.06)| clipped to [0.76, 1) (mostly small overlaps, a tail to full density). For the
 per-particle law each contact's two particles carry different R_eq (their hydrostatic value with
-a relative jitter of 1e-3), so both sides are evaluated.
+a relative jitter of 1e-3), so both sides are evaluated; one more row gives both particles the
+same R_eq, so that a pair is one side (the cost of a wall contact, or of a pair on the mid-plane).
 """
 
 import os
@@ -78,11 +79,15 @@ def ns_median(seconds):
 
 def throughput():
     hydrostatic = FrenningLaw(E, NU, SIGMA, RADIUS)
+    cavity = {"E": E, "nu": NU, "yield_stress": SIGMA, "radius": RADIUS, "pressure": "cavity"}
     table = tabulate(hydrostatic)
     laws = {
         "Hertz": HertzLaw(E, NU, RADIUS),
         "Frenning per-particle R_eq (exact)": FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle"),
+        "  the same, equal R_eq (one side per pair)": FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle"),
         "Frenning per-particle R_eq (tabulated f)": tabulate_master_curve(hydrostatic),
+        "Frenning per-particle, cavity pressure (exact)": FrenningLaw(**cavity, variant="particle"),
+        "Frenning per-particle, cavity pressure (tab. f)": tabulate_master_curve(FrenningLaw(**cavity)),
         "Frenning hydrostatic (exact, root solve)": hydrostatic,
         "Frenning tabulated": table,
         "Frenning tabulated, tabulated_pair_force": table,
@@ -91,23 +96,26 @@ def throughput():
         "Frenning tabulated, tabulated_pair_force": _tabulated_loop
     }
     distance, req_i, req_j = _contacts(hydrostatic)
+    contacts = {name: (distance, req_i, req_j) for name in laws}
+    contacts["  the same, equal R_eq (one side per pair)"] = (distance, req_i, req_i)
     for name, law in laws.items():  # compile and warm up
-        loops[name](law.law_id, law.params, law.table, distance[:1000], req_i[:1000], req_j[:1000], RADIUS)
+        d, ri, rj = contacts[name]
+        loops[name](law.law_id, law.params, law.table, d[:1000], ri[:1000], rj[:1000], RADIUS)
     times = {name: [] for name in laws}
     for _ in range(REPEATS):  # interleaved, so that load changes hit every law alike
         for name, law in laws.items():
             start = time.perf_counter()
-            loops[name](law.law_id, law.params, law.table, distance, req_i, req_j, RADIUS)
+            loops[name](law.law_id, law.params, law.table, *contacts[name], RADIUS)
             times[name].append(time.perf_counter() - start)
     hertz = np.median(times["Hertz"])
     print(f"\n1. pair_force throughput, one core, {N_CONTACTS} contacts, median of {REPEATS} repeats")
-    print(f"   {'law':42s} {'ns/eval':>9s} {'evals/s':>10s} {'x Hertz':>8s}  (min..max ns)")
+    print(f"   {'law':48s} {'ns/eval':>9s} {'evals/s':>10s} {'x Hertz':>8s}  (min..max ns)")
     for name, samples in times.items():
         median = np.median(samples)
         ns = 1e9 * np.array(samples) / N_CONTACTS
         rate = N_CONTACTS / median
         spread = f"({ns.min():.2f}..{ns.max():.2f})"
-        print(f"   {name:42s} {ns_median(median):9.2f} {rate:10.3e} {median / hertz:8.2f}  {spread}")
+        print(f"   {name:48s} {ns_median(median):9.2f} {rate:10.3e} {median / hertz:8.2f}  {spread}")
     return laws
 
 

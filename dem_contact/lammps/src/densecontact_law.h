@@ -1,7 +1,9 @@
 /* densecontact: the dem_contact contact laws as scalar C++ functions, for the LAMMPS plug-in.
 
-   A line-by-line port of the numba kernels of dem_contact (same formulas, same operation order,
-   so that LAMMPS and dem_mini compute the same force to round-off):
+   A port of the numba kernels of dem_contact (same formulas, same operation order, so that LAMMPS
+   and dem_mini compute the same force to round-off; the one exception is the stage-1 root of (M-7),
+   which numba evaluates from piecewise polynomials and this port by Newton's method, both exact
+   to a few ulp):
 
      hertz ................ dem_contact/_baseline_kernels.py   hertz          (Eq. B-1)
      porosity, contact area dem_contact/_geometry_kernels.py   (M-10, M-14, M-16, M-20)
@@ -441,8 +443,9 @@ inline double pair_force(const double *p, const double *table, const Constants &
     dreq_i = dreq_j = 0.5 * dr_i;
     return force_i;
   }
-  const double r_i = radical_plane_distance(d, radius_i, radius_j);
-  const double r_j = d - r_i;
+  // equal radii, different R_eq: both sides on the mid-plane (as dem_contact.engine._two_sided)
+  const double r_i = radius_i == radius_j ? 0.5 * d : radical_plane_distance(d, radius_i, radius_j);
+  const double r_j = radius_i == radius_j ? 0.5 * d : d - r_i;
   double force_j, slope_j, dr_j;
   frenning_side<LAW>(p, table, k, r_i, radius_i, req_i, force_i, slope_i, dr_i);
   frenning_side<LAW>(p, table, k, r_j, radius_j, req_j, force_j, slope_j, dr_j);
