@@ -441,6 +441,10 @@ def limits_section(context):
     items = [
         f"FEM levels used as reference: {', '.join(levels)}. Cases below n = 24 carry larger mesh errors, "
         "mostly at the first contact (ρ > 0.97) and near full density.",
+        "The FEM reference is loaded over 30 T₁, which leaves a loading-rate error: doubling the loading "
+        "time changes its wall forces by a median 0.3–0.4 % and at most 1.0 % (ν = 0.3) and 3.9 % (ν = 0.49, "
+        "at the pore-closure knee ρ ≈ 0.805, a lag of Δρ ≈ 10⁻³); errors of the law near full density "
+        "are to be read against that (validation/data/fem/README.md, Loading rate).",
         "The calibration is a least-squares fit of ln F over ρ ∈ [0.78, 0.98] on four cases; the held-out "
         "cases share their materials' ranges (ν 0.3–0.49, E/σy 50–100): extrapolation to E/σy ≫ 100 "
         "(the rigid-plastic limit) is not tested by the error table.",

@@ -180,28 +180,39 @@ Conventions the comparison with the contact law needs:
 
 ## Loading rate
 
-`nice -n 15 python validation/study_fem_rate.py --n 12` compares wall forces at equal ρ over ρ ∈ [0.78, 0.98] when the
-loading time is doubled (ξ = 0.05, ramp 2 T₁):
+`nice -n 15 python validation/study_fem_rate.py --n 12 --periods 15,30,60,120,240` compares wall
+forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is doubled (ξ = 0.05, ramp 2 T₁; the
+slower run linearly interpolated at the faster run's ρ); `--outputs 4400` repeats it with ten times
+finer history rows, which removes the interpolation error where F is steep:
 
 | mesh, case | P → 2P [T₁] | max \|ΔF\|/F | median | where the max is | max KE/IE at P |
 |---|---|---|---|---|---|
 | n = 12, ν = 0.3, σy = 100 MPa | 15 → 30 | 2.73 % | 0.92 % | ρ = 0.805 | 1.1e-2 |
-| n = 12, ν = 0.3, σy = 100 MPa | **30 → 60** | 1.03 % | **0.34 %** | ρ = 0.814 | 2.9e-3 |
+| n = 12, ν = 0.3, σy = 100 MPa | **30 → 60** | 1.03 % (1.05 % with 4400 rows) | **0.34 %** | ρ = 0.814 | 2.9e-3 |
+| n = 12, ν = 0.3, σy = 100 MPa | 60 → 120 | 0.45 % (0.56 %) | 0.16 % | ρ = 0.965 | 5.4e-4 |
+| n = 12, ν = 0.3, σy = 100 MPa | 120 → 240 | 0.27 % | 0.07 % | ρ = 0.801 | 1.4e-4 |
 | n = 12, ν = 0.49, σy = 100 MPa | 15 → 30 | 11.3 % | 1.12 % | ρ = 0.804 | 1.8e-2 |
-| n = 12, ν = 0.49, σy = 100 MPa | **30 → 60** | 3.85 % | **0.38 %** | ρ = 0.804 | 4.0e-3 |
-| n = 8, ν = 0.49 (no ramp) | 20 → 40 | 5.26 % | 0.68 % | ρ = 0.807 | 6.7e-3 |
-| n = 8, ν = 0.49 (no ramp) | 40 → 80 | 2.18 % | 0.24 % | ρ = 0.811 | 1.7e-3 |
+| n = 12, ν = 0.49, σy = 100 MPa | **30 → 60** | 3.85 % (4.04 %) | **0.38 %** | ρ = 0.804 | 4.0e-3 |
+| n = 12, ν = 0.49, σy = 100 MPa | 60 → 120 | 2.95 % (1.87 %) | 0.16 % | ρ = 0.805 | 9.7e-4 |
+| n = 12, ν = 0.49, σy = 100 MPa | 120 → 240 | 1.55 % | 0.07 % | ρ = 0.805 | 2.2e-4 |
 
-The dataset uses 30 T₁. The median change meets the 0.5 % criterion; the maximum does not: it
-sits where the force turns steep near full density (ρ ≈ 0.80–0.82), where the curves of two
-loading times are shifted by Δρ ≤ 8·10⁻⁴ (ν = 0.3) and 1.0·10⁻³ (ν = 0.49) — a lag of the dynamic response of order the
-dilatational transit time, which halves with each doubling of the loading time. Near full density
-read the data with that position uncertainty. Lowering ξ to 0.01 or 0 did not reduce the largest
-change (n = 8, no ramp, 40 → 80 T₁: ν = 0.3 0.97 % / 1.02 % against 1.07 % at ξ = 0.05; ν = 0.49
-2.96 % / 3.36 % against 2.18 %): inertia, not damping, dominates it. (Those ξ runs,
-`/work/runs/fem/rate/rate_n8_*_xi0.01`, `…_xi0`, predate the ramp option; their forces equal those
-of `--ramp 0` runs, checked at ξ = 0.05.) Rows of the n = 8 table:
-`python validation/study_fem_rate.py --n 8 --ramp 0 --periods 10,20,40,80`.
+The dataset uses 30 T₁, and **does not meet the 0.5 % criterion**: the median change does (0.34 %,
+0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of the rows
+change by more than 0.5 %. The change is first order in the loading rate (it halves with each
+doubling). For ν = 0.3 the criterion holds from 120 T₁ on; for ν = 0.49 the maximum sits at the
+knee where the pores close and the force rises tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805), the curves of
+two loading times there are shifted by Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁), and
+the criterion would need about 500 T₁ (some 2 h per n = 24 case on 2 idle cores here). Read the
+data with those position uncertainties near full density.
+
+Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
+15,30,60 --damping XI`) the largest change for ν = 0.3 / 0.49 is 1.41 % / 3.75 % at ξ = 0.01,
+1.21 % / 3.56 % at ξ = 0.05 (the default), 1.92 % / 5.69 % at 0.2, 4.09 % / 9.42 % at 0.5 and
+7.15 % / 15.8 % at 1: below 0.05 the dynamic response dominates, above it the drag of the damping
+on the compression flow. Damping only the velocity relative to the homogeneous compression the walls
+impose was tried and not kept: it made the largest change no smaller at ξ = 0.05 and larger at
+higher ξ, and pulled wall force and symmetry-plane reaction apart (the flow into the pores is far
+from affine).
 
 ## Columns
 

@@ -27,21 +27,22 @@ MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
 RANGE = (0.78, 0.98)
 
 
-def run_case(runs, n, nu, yield_stress, periods, damping, ramp):
-    directory = Path(runs) / f"rate_n{n}_nu{nu:g}_sy{yield_stress / 1e6:g}_P{periods:g}_xi{damping:g}_ramp{ramp:g}"
+def run_case(runs, n, nu, yield_stress, periods, damping, ramp, outputs=440):
+    name = f"rate_n{n}_nu{nu:g}_sy{yield_stress / 1e6:g}_P{periods:g}_xi{damping:g}_ramp{ramp:g}"
+    directory = Path(runs) / (name if outputs == 440 else f"{name}_out{outputs}")
     outcome = directory / "outcome.json"
     if outcome.exists() and "finished" in outcome.read_text():
         return io.read_history(directory), None
     material = Material(E=10e9, nu=nu, yield_stress=yield_stress)
     scene = hydrostatic(material, octant_mesh(radius=RADIUS, n=n, m=MESH_M[n]), to=0.78,
-                        loading_periods=periods, damping=damping, ramp_periods=ramp, outputs=440)
+                        loading_periods=periods, damping=damping, ramp_periods=ramp, outputs=outputs)
     start = time.perf_counter()
     history = scene.run(out=directory, resume=(directory / "history.csv").exists(), progress=False)
     return history, time.perf_counter() - start
 
 
 def compare(slow, fast):
-    """(max, median relative force change, ρ of the max, max shift in ρ between the curves).
+    """(max, median relative force change, ρ of the max, max shift in ρ, fraction of rows > 0.5 %).
 
     Forces are compared at equal ρ (the slow run linearly interpolated, Δρ ≈ 0.0005 between
     rows). The shift is the distance in ρ from each fast-run row to where the slow run has the
@@ -57,7 +58,7 @@ def compare(slow, fast):
     rising = np.maximum.accumulate(slow["force_x"])
     matched = np.interp(fast["force_x"][inside], rising, slow["relative_position_x"])
     shift = np.abs(matched - rho[inside])
-    return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max()
+    return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max(), np.mean(change > 0.005)
 
 
 def main():
@@ -67,26 +68,29 @@ def main():
     parser.add_argument("--periods", default="15,30,60")
     parser.add_argument("--damping", type=float, default=DEFAULT_DAMPING)
     parser.add_argument("--ramp", type=float, default=DEFAULT_RAMP_PERIODS, help="ramp-up from rest [T1]")
+    parser.add_argument("--outputs", type=int, default=440,
+                        help="history rows per run (the dataset's 440 rows are 5e-4 apart in ρ; more rows "
+                             "remove the error of interpolating one run at the other's ρ where F is steep)")
     parser.add_argument("--runs", default="/work/runs/fem/rate")
     args = parser.parse_args()
     periods = [float(p) for p in args.periods.split(",")]
-    print(f"hydrostatic to ρ = 0.78, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1; "
+    print(f"hydrostatic to ρ = 0.78, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1, {args.outputs} rows; "
           f"load average {os.getloadavg()}")
-    print("nu    σy[MPa]  P → 2P     max |ΔF|/F   median   at ρ    max Δρ   max KE/IE(P)  max |F−R|/F(P)  wall time(P)")
+    print("nu    σy[MPa]  P → 2P     max |ΔF|/F   median  > 0.5 %   at ρ    max Δρ   max KE/IE(P)  max |F−R|/F(P)  wall time(P)")
     for case in args.cases.split(","):
         nu, yield_stress = (float(v) for v in case.split(":"))
         histories = {}
         for p in periods:
-            histories[p] = run_case(args.runs, args.n, nu, yield_stress, p, args.damping, args.ramp)
+            histories[p] = run_case(args.runs, args.n, nu, yield_stress, p, args.damping, args.ramp, args.outputs)
         for fast, slow in zip(periods[:-1], periods[1:]):
             hf, elapsed = histories[fast]
-            worst, median, where, shift = compare(histories[slow][0], hf)
+            worst, median, where, shift, above = compare(histories[slow][0], hf)
             rho = hf["relative_position_x"]
             inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
             ke = hf["kinetic_to_internal"][inside].max()
             imbalance = (np.abs(hf["force_x"] - hf["reaction_x"])[inside] / hf["force_x"][inside]).max()
             timing = "reused" if elapsed is None else f"{elapsed:.0f} s"
-            print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  "
+            print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  {above:6.0%}  "
                   f"{where:.3f}  {shift:.1e}  {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
     print(f"load average {os.getloadavg()}")
 
