@@ -41,10 +41,10 @@ The out-of-line exact kernels are compiled with FMA contraction (``CONTRACT_OPTI
 fast-math flag that keeps NaN and inf semantics), whatever the options of the engine that calls
 them: their cost is the two Horner chains per contact side of the stage-1 area, which FMA halves.
 Indices into constant and table arrays are clamped at 0 wherever they are computed, which lets
-numba drop its negative-index wrap-around code from the hot path. Measured on the benchmark's
-contacts, one core: the call out of line costs about 4 ns per pair, the two sides' stage-1
-areas about 9.5 ns (of 2.6 ns for a whole Hertz pair), which bounds how close the exact
-per-particle law can come to Hertz.
+numba drop its negative-index wrap-around code from the hot path. Section 1b of
+``validation/bench_dem_contact.py`` prints where an exact per-particle pair's time goes: the two
+sides' stage-1 areas alone cost more than three Hertz pairs, which bounds how close this law
+can come to Hertz; the out-of-line call costs about a fifth of the pair.
 """
 
 import numba

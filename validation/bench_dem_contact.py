@@ -13,6 +13,9 @@ Prints, from one run on this machine:
    ratios to Hertz (and the per-particle law with the cavity pressure model, exact and tabulated);
 2. the R_eq update on a simple-cubic cell: fixed-point iteration (S' = 0) against the linearised
    update, from a cold start and along a gradual compression;
+   then where the exact per-particle pair's time goes: the loop with the two divisions r / R_eq,
+   plus the two stage-1 areas, plus the rest of both sides inlined into an FMA-contracted loop (so
+   that the difference to ``engine.pair_force`` is the out-of-line call);
 3. accuracy figures: the tabulated law against its stated bound, the bulk-switch effect, the
    model.md §8.2 force table, and the largest stiffness of each variant.
 
@@ -33,9 +36,12 @@ import numpy as np
 from dem_contact import FrenningLaw, HertzLaw, engine, simple_cubic_updates, tabulate, tabulate_master_curve
 from dem_contact.tabulated import PHI_FLOOR
 from densecontact.io import environment
-from densecontact.numba_options import NUMBA_OPTIONS
+from dem_contact._frenning_kernels import parameter_tuple
+from dem_contact._geometry_kernels import R_BAR_IMPINGEMENT, stage_one_area
+from densecontact.numba_options import CONTRACT_OPTIONS, NUMBA_OPTIONS
 
 E, NU, SIGMA, RADIUS = 10e9, 0.3, 100e6, 0.5e-3
+_CONTACTS = [None, None, None]  # (distance, req_i, req_j), drawn once by throughput()
 N_CONTACTS = 2_000_000
 REPEATS = 9
 
@@ -60,6 +66,70 @@ def _tabulated_loop(law_id, params, table, distance, req_i, req_j, radius):
         force, stiffness = engine.tabulated_pair_force(table, distance[k], radius, radius)
         total += force + 1e-9 * stiffness
     return total
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _divisions_only(distance, req_i, req_j, radius):
+    """The floor of a two-sided pair: the loop, the overlap test and r / R_eq of both sides."""
+    total = 0.0
+    for k in range(distance.size):
+        if distance[k] < 2.0 * radius:
+            r = 0.5 * distance[k]
+            total += min(r / req_i[k], 1.0) + min(r / req_j[k], 1.0)
+    return total
+
+
+@numba.njit(**CONTRACT_OPTIONS)
+def _stage_one_areas(distance, req_i, req_j, radius):
+    """The same plus the stage-1 contact area and slope of both sides (FMA, as the exact kernel)."""
+    total = 0.0
+    for k in range(distance.size):
+        if distance[k] < 2.0 * radius:
+            r = 0.5 * distance[k]
+            for req in (req_i[k], req_j[k]):
+                r_bar = r / req
+                if R_BAR_IMPINGEMENT <= r_bar < 1.0:
+                    area, slope = stage_one_area(1.0 - r_bar)
+                    total += area + slope
+    return total
+
+
+@numba.njit(**CONTRACT_OPTIONS)
+def _inlined_pair_loop(params, distance, req_i, req_j, radius):
+    """The exact per-particle pair inlined into an FMA-contracted loop: no out-of-line call."""
+    frozen = parameter_tuple(params, 0)
+    total = 0.0
+    for k in range(distance.size):
+        if distance[k] < 2.0 * radius:
+            force, stiffness, _, _ = engine._two_sided(
+                engine.FRENNING_PARTICLE, frozen, distance[k], radius, radius, req_i[k], req_j[k]
+            )
+            total += force + 1e-9 * stiffness
+    return total
+
+
+def cost_breakdown(law, hertz_ns, exact_ns):
+    """Where the exact per-particle pair's time goes (same contacts, medians of REPEATS)."""
+    distance, req_i, req_j = _CONTACTS
+    steps = {
+        "loop + overlap test + r / R_eq of both sides": lambda: _divisions_only(distance, req_i, req_j, RADIUS),
+        "  + stage-1 area and slope of both sides": lambda: _stage_one_areas(distance, req_i, req_j, RADIUS),
+        "  + the rest of both sides, inlined (no call)": lambda: _inlined_pair_loop(
+            law.params, distance, req_i, req_j, RADIUS),
+    }
+    for step in steps.values():  # compile
+        step()
+    times = {name: [] for name in steps}
+    for _ in range(REPEATS):
+        for name, step in steps.items():
+            start = time.perf_counter()
+            step()
+            times[name].append(time.perf_counter() - start)
+    print("\n1b. where the exact per-particle pair's time goes (same contacts; cumulative, ns per pair)")
+    for name, samples in times.items():
+        ns = ns_median(np.median(samples))
+        print(f"   {name:48s} {ns:9.2f}  ({ns / hertz_ns:.2f} x Hertz)")
+    print(f"   {'  engine.pair_force (out of line, above)':48s} {exact_ns:9.2f}  ({exact_ns / hertz_ns:.2f} x Hertz)")
 
 
 def _contacts(hydrostatic):
@@ -95,7 +165,7 @@ def throughput():
     loops = {name: _pair_loop for name in laws} | {
         "Frenning tabulated, tabulated_pair_force": _tabulated_loop
     }
-    distance, req_i, req_j = _contacts(hydrostatic)
+    distance, req_i, req_j = _CONTACTS[:] = _contacts(hydrostatic)
     contacts = {name: (distance, req_i, req_j) for name in laws}
     contacts["  the same, equal R_eq (one side per pair)"] = (distance, req_i, req_i)
     for name, law in laws.items():  # compile and warm up
@@ -116,6 +186,8 @@ def throughput():
         rate = N_CONTACTS / median
         spread = f"({ns.min():.2f}..{ns.max():.2f})"
         print(f"   {name:48s} {ns_median(median):9.2f} {rate:10.3e} {median / hertz:8.2f}  {spread}")
+    exact = "Frenning per-particle R_eq (exact)"
+    cost_breakdown(laws[exact], ns_median(hertz), ns_median(np.median(times[exact])))
     return laws
 
 
