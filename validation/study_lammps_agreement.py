@@ -158,6 +158,9 @@ def main(argv=None):
     parser.add_argument("--skip-law-check", action="store_true", help="only part 2")
     parser.add_argument("--out", default="runs/lammps_agreement", help="run directories (reused)")
     options = parser.parse_args(argv)
+    if not options.to_density > WINDOW[0] + 0.05:
+        parser.error(f"--to-density must exceed {WINDOW[0] + 0.05:g}: the pressures are compared over "
+                     f"D in [{WINDOW[0]:g}, {WINDOW[1]:g}] (and from {WINDOW[0] + 0.05:g}), got {options.to_density:g}")
     out = Path(options.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"# study_lammps_agreement on {os.cpu_count()} cores; load average {os.getloadavg()}")
