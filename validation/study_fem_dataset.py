@@ -214,6 +214,17 @@ impose was tried and not kept: it made the largest change no smaller at ξ = 0.0
 higher ξ, and pulled wall force and symmetry-plane reaction apart (the flow into the pores is far
 from affine).
 
+Relaxing does not help either. `nice -n 15 python validation/study_fem_relaxation.py --n 12`
+branches off at 20 wall positions, holds the walls there for 2 T₁ at damping ratio 1 and records
+the relaxed force (it settles to 0.03 % over the last half of the hold). During the hold the force
+drops by a median 3.7 % (ν = 0.3) and 2.7 % (ν = 0.49) after loading over 30 T₁, and by 1.8 % and
+1.6 % after 60 T₁: the material keeps flowing into the pores on its momentum. So the relaxed forces
+of 30 and 60 T₁ differ by a median 1.35 % and 1.10 % (max 1.9 % and 9.8 %), against 0.34 % and
+0.33 % (max 0.8 % and 1.1 %) for the forces while loading, at the same 20 positions. Extrapolated
+linearly in the rate from the signed medians, both reach the same slow-loading limit to within
+0.2 %: the rate error is the momentum of the plastic flow, not an elastic lag that a hold could
+remove.
+
 ## Columns
 
 | column | unit | meaning |
