@@ -141,6 +141,30 @@ def test_unequal_pairs_are_symmetric_and_stiffness_is_minus_force_derivative(law
     assert agree[touching].mean() > 0.97  # all but points within h of a kink
 
 
+def test_equal_radii_with_different_equivalent_radii_join_the_radical_plane_branch():
+    """Equal radii, distinct R_eq: both sides on the mid-plane (no radical-plane divisions). The
+    result must be what the general branch gives as the radii become equal, be symmetric, and
+    its stiffness must be the derivative of its force."""
+    distance = np.linspace(0.9, 1.99, 110) * RADIUS
+    req_i, req_j = 0.99 * RADIUS, 0.95 * RADIUS
+    equal = _constant_pairs(PARTICLE, distance, RADIUS, RADIUS, req_i, req_j)
+    near = _constant_pairs(PARTICLE, distance, RADIUS, RADIUS * (1 + 1e-11), req_i, req_j)
+    swapped = _constant_pairs(PARTICLE, distance, RADIUS, RADIUS, req_j, req_i)
+    touching = equal[:, 0] > 0
+    assert touching.sum() > 50
+    np.testing.assert_allclose(equal[:, 0], near[:, 0], rtol=1e-6, atol=1e-9 * equal[:, 0].max())
+    loaded = equal[:, 0] > 1e-6 * equal[:, 0].max()  # both branches past the onset kink of a side
+    np.testing.assert_allclose(equal[loaded, 1:4], near[loaded, 1:4], rtol=1e-6)
+    np.testing.assert_allclose(equal[:, :2], swapped[:, :2], rtol=1e-14)
+    np.testing.assert_allclose(equal[:, 2], swapped[:, 3], rtol=1e-14)
+    h = 1e-10 * RADIUS
+    plus = _constant_pairs(PARTICLE, distance + h, RADIUS, RADIUS, req_i, req_j)
+    minus = _constant_pairs(PARTICLE, distance - h, RADIUS, RADIUS, req_i, req_j)
+    numeric = (minus[:, 0] - plus[:, 0]) / (2 * h)
+    agree = np.abs(numeric - equal[:, 1]) <= 1e-4 * np.abs(equal[:, 1]) + 1e-6 * np.max(equal[:, 1])
+    assert agree[touching].mean() > 0.97  # all but points within h of a kink
+
+
 @pytest.mark.parametrize("law", [PARTICLE, PARTICLE_TABULATED], ids=lambda law: law.name)
 def test_per_particle_pair_reports_the_equivalent_radius_sensitivity(law):
     distance, req = np.array([1.7 * RADIUS]), 0.99 * RADIUS
