@@ -180,7 +180,8 @@ Conventions the comparison with the contact law needs:
 
 ## Loading rate
 
-`nice -n 15 python validation/study_fem_rate.py --n 12 --periods 15,30,60,120,240` compares wall
+`nice -n 15 python validation/study_fem_rate.py --n 12 --periods 15,30,60,120,240` (and `--cases
+0.49:100e6 --periods 120,240,480,960`) compares wall
 forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is doubled (ξ = 0.05, ramp 2 T₁; the
 slower run linearly interpolated at the faster run's ρ); `--outputs 4400` repeats it with ten times
 finer history rows, which removes the interpolation error where F is steep:
@@ -195,6 +196,8 @@ finer history rows, which removes the interpolation error where F is steep:
 | n = 12, ν = 0.49, σy = 100 MPa | **30 → 60** | 3.85 % (4.04 %) | **0.38 %** | ρ = 0.804 | 4.0e-3 |
 | n = 12, ν = 0.49, σy = 100 MPa | 60 → 120 | 2.95 % (1.87 %) | 0.16 % | ρ = 0.805 | 9.7e-4 |
 | n = 12, ν = 0.49, σy = 100 MPa | 120 → 240 | 1.55 % | 0.07 % | ρ = 0.805 | 2.2e-4 |
+| n = 12, ν = 0.49, σy = 100 MPa | 240 → 480 | 0.92 % | 0.03 % | ρ = 0.805 | 5.7e-5 |
+| n = 12, ν = 0.49, σy = 100 MPa | 480 → 960 | 0.24 % | 0.02 % | ρ = 0.805 | 1.4e-5 |
 
 The dataset uses 30 T₁, and **does not meet the 0.5 % criterion**: the median change does (0.34 %,
 0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of the rows
@@ -202,8 +205,8 @@ change by more than 0.5 %. The change is first order in the loading rate (it hal
 doubling). For ν = 0.3 the criterion holds from 120 T₁ on; for ν = 0.49 the maximum sits at the
 knee where the pores close and the force rises tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805), the curves of
 two loading times there are shifted by Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁), and
-the criterion would need about 500 T₁ (some 2 h per n = 24 case on 2 idle cores here). Read the
-data with those position uncertainties near full density.
+the criterion holds from 480 T₁ on (480 → 960: 0.24 %); at n = 24 that is some 2 h per case on 2
+idle cores here. Read the data with those position uncertainties near full density.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
 15,30,60 --damping XI`) the largest change for ν = 0.3 / 0.49 is 1.41 % / 3.75 % at ξ = 0.01,
