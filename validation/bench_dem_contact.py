@@ -41,7 +41,6 @@ from dem_contact._geometry_kernels import R_BAR_IMPINGEMENT, stage_one_area
 from densecontact.numba_options import CONTRACT_OPTIONS, NUMBA_OPTIONS
 
 E, NU, SIGMA, RADIUS = 10e9, 0.3, 100e6, 0.5e-3
-_CONTACTS = [None, None, None]  # (distance, req_i, req_j), drawn once by throughput()
 N_CONTACTS = 2_000_000
 REPEATS = 9
 
@@ -108,23 +107,31 @@ def _inlined_pair_loop(params, distance, req_i, req_j, radius):
     return total
 
 
-def cost_breakdown(law, hertz_ns, exact_ns):
-    """Where the exact per-particle pair's time goes (same contacts, medians of REPEATS)."""
-    distance, req_i, req_j = _CONTACTS
-    steps = {
+def interleaved_times(calls):
+    """Wall times [s] of each call over REPEATS rounds, interleaved so that load changes hit all alike.
+
+    ``calls`` maps names to argument-free callables; each is called once first (compilation).
+    """
+    for call in calls.values():
+        call()
+    times = {name: [] for name in calls}
+    for _ in range(REPEATS):
+        for name, call in calls.items():
+            start = time.perf_counter()
+            call()
+            times[name].append(time.perf_counter() - start)
+    return times
+
+
+def cost_breakdown(law, contacts, hertz_ns, exact_ns):
+    """Where the exact per-particle pair's time goes (the same ``contacts`` as section 1)."""
+    distance, req_i, req_j = contacts
+    times = interleaved_times({
         "loop + overlap test + r / R_eq of both sides": lambda: _divisions_only(distance, req_i, req_j, RADIUS),
         "  + stage-1 area and slope of both sides": lambda: _stage_one_areas(distance, req_i, req_j, RADIUS),
         "  + the rest of both sides, inlined (no call)": lambda: _inlined_pair_loop(
             law.params, distance, req_i, req_j, RADIUS),
-    }
-    for step in steps.values():  # compile
-        step()
-    times = {name: [] for name in steps}
-    for _ in range(REPEATS):
-        for name, step in steps.items():
-            start = time.perf_counter()
-            step()
-            times[name].append(time.perf_counter() - start)
+    })
     print("\n1b. where the exact per-particle pair's time goes (same contacts; cumulative, ns per pair)")
     for name, samples in times.items():
         ns = ns_median(np.median(samples))
@@ -165,18 +172,14 @@ def throughput():
     loops = {name: _pair_loop for name in laws} | {
         "Frenning tabulated, tabulated_pair_force": _tabulated_loop
     }
-    distance, req_i, req_j = _CONTACTS[:] = _contacts(hydrostatic)
+    distance, req_i, req_j = _contacts(hydrostatic)
     contacts = {name: (distance, req_i, req_j) for name in laws}
     contacts["  the same, equal R_eq (one side per pair)"] = (distance, req_i, req_i)
-    for name, law in laws.items():  # compile and warm up
-        d, ri, rj = contacts[name]
-        loops[name](law.law_id, law.params, law.table, d[:1000], ri[:1000], rj[:1000], RADIUS)
-    times = {name: [] for name in laws}
-    for _ in range(REPEATS):  # interleaved, so that load changes hit every law alike
-        for name, law in laws.items():
-            start = time.perf_counter()
-            loops[name](law.law_id, law.params, law.table, *contacts[name], RADIUS)
-            times[name].append(time.perf_counter() - start)
+    times = interleaved_times({
+        name: (lambda law=law, loop=loops[name], arrays=contacts[name]:
+               loop(law.law_id, law.params, law.table, *arrays, RADIUS))
+        for name, law in laws.items()
+    })
     hertz = np.median(times["Hertz"])
     print(f"\n1. pair_force throughput, one core, {N_CONTACTS} contacts, median of {REPEATS} repeats")
     print(f"   {'law':48s} {'ns/eval':>9s} {'evals/s':>10s} {'x Hertz':>8s}  (min..max ns)")
@@ -187,7 +190,7 @@ def throughput():
         spread = f"({ns.min():.2f}..{ns.max():.2f})"
         print(f"   {name:48s} {ns_median(median):9.2f} {rate:10.3e} {median / hertz:8.2f}  {spread}")
     exact = "Frenning per-particle R_eq (exact)"
-    cost_breakdown(laws[exact], ns_median(hertz), ns_median(np.median(times[exact])))
+    cost_breakdown(laws[exact], (distance, req_i, req_j), ns_median(hertz), ns_median(np.median(times[exact])))
     return laws
 
 
