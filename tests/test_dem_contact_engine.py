@@ -120,6 +120,17 @@ PARTICLE = FrenningLaw(E, NU, SIGMA, RADIUS, variant="particle")
 PARTICLE_TABULATED = tabulate_master_curve(PARTICLE)
 
 
+def _assert_stiffness_is_minus_force_derivative(law, distance, radius_i, radius_j, req_i, req_j, out):
+    """Column 1 of ``out`` (the pairs at ``distance``) against central differences of column 0."""
+    h = 1e-10 * RADIUS
+    plus = _constant_pairs(law, distance + h, radius_i, radius_j, req_i, req_j)
+    minus = _constant_pairs(law, distance - h, radius_i, radius_j, req_i, req_j)
+    numeric = (minus[:, 0] - plus[:, 0]) / (2 * h)
+    touching = out[:, 0] > 0
+    agree = np.abs(numeric - out[:, 1]) <= 1e-4 * np.abs(out[:, 1]) + 1e-6 * np.max(out[:, 1])
+    assert agree[touching].mean() > 0.97  # all but points within h of a kink
+
+
 @pytest.mark.parametrize(
     "law",
     [TruncatedGeometryLaw(SIGMA, RADIUS), FRENNING, PARTICLE, PARTICLE_TABULATED],
@@ -132,19 +143,13 @@ def test_unequal_pairs_are_symmetric_and_stiffness_is_minus_force_derivative(law
     ji = _constant_pairs(law, distance, radius_j, radius_i, req_j, req_i)
     np.testing.assert_allclose(ij[:, :2], ji[:, :2], rtol=1e-11)
     np.testing.assert_allclose(ij[:, 2], ji[:, 3], rtol=1e-11)
-    h = 1e-10 * RADIUS
-    plus = _constant_pairs(law, distance + h, radius_i, radius_j, req_i, req_j)
-    minus = _constant_pairs(law, distance - h, radius_i, radius_j, req_i, req_j)
-    numeric = (minus[:, 0] - plus[:, 0]) / (2 * h)
-    touching = ij[:, 0] > 0
-    agree = np.abs(numeric - ij[:, 1]) <= 1e-4 * np.abs(ij[:, 1]) + 1e-6 * np.max(ij[:, 1])
-    assert agree[touching].mean() > 0.97  # all but points within h of a kink
+    _assert_stiffness_is_minus_force_derivative(law, distance, radius_i, radius_j, req_i, req_j, ij)
 
 
 def test_equal_radii_with_different_equivalent_radii_join_the_radical_plane_branch():
-    """Equal radii, distinct R_eq: both sides on the mid-plane (no radical-plane divisions). The
-    result must be what the general branch gives as the radii become equal, be symmetric, and
-    its stiffness must be the derivative of its force."""
+    """Equal radii, distinct R_eq: both sides on the mid-plane (``radical_plane_distance`` returns
+    d/2 exactly). The result must be what unequal radii give as they become equal, be symmetric,
+    and its stiffness must be the derivative of its force."""
     distance = np.linspace(0.9, 1.99, 110) * RADIUS
     req_i, req_j = 0.99 * RADIUS, 0.95 * RADIUS
     equal = _constant_pairs(PARTICLE, distance, RADIUS, RADIUS, req_i, req_j)
@@ -157,12 +162,7 @@ def test_equal_radii_with_different_equivalent_radii_join_the_radical_plane_bran
     np.testing.assert_allclose(equal[loaded, 1:4], near[loaded, 1:4], rtol=1e-6)
     np.testing.assert_allclose(equal[:, :2], swapped[:, :2], rtol=1e-14)
     np.testing.assert_allclose(equal[:, 2], swapped[:, 3], rtol=1e-14)
-    h = 1e-10 * RADIUS
-    plus = _constant_pairs(PARTICLE, distance + h, RADIUS, RADIUS, req_i, req_j)
-    minus = _constant_pairs(PARTICLE, distance - h, RADIUS, RADIUS, req_i, req_j)
-    numeric = (minus[:, 0] - plus[:, 0]) / (2 * h)
-    agree = np.abs(numeric - equal[:, 1]) <= 1e-4 * np.abs(equal[:, 1]) + 1e-6 * np.max(equal[:, 1])
-    assert agree[touching].mean() > 0.97  # all but points within h of a kink
+    _assert_stiffness_is_minus_force_derivative(PARTICLE, distance, RADIUS, RADIUS, req_i, req_j, equal)
 
 
 @pytest.mark.parametrize("law", [PARTICLE, PARTICLE_TABULATED], ids=lambda law: law.name)
