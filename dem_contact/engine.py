@@ -102,7 +102,10 @@ def radical_plane_distance(distance, radius_i, radius_j):
     .. math:: r_{ij} = \\frac{d^2 + R_i^2 - R_j^2}{2 d}
 
     Eq. (M-38); the contact circle then has the same radius seen from both particles (M-39).
+    Equal radii give the mid-plane d/2, the formula's exact value, without its rounding and division.
     """
+    if radius_i == radius_j:
+        return 0.5 * distance
     return (distance * distance + radius_i * radius_i - radius_j * radius_j) / (2.0 * distance)
 
 
@@ -123,10 +126,6 @@ def _two_sided(law_id, params, d, radius_i, radius_j, req_i, req_j):
         # both sides are the same contact (equal particles): evaluate it once, at the mid-plane
         force, slope, dreq = _exact_side(law_id, params, 0.5 * d, radius_i, req_i)
         return force, -0.5 * slope, 0.5 * dreq, 0.5 * dreq
-    if radius_i == radius_j:  # the mid-plane, seen by particles with different R_eq
-        force_i, slope_i, dreq_i = _exact_side(law_id, params, 0.5 * d, radius_i, req_i)
-        force_j, slope_j, dreq_j = _exact_side(law_id, params, 0.5 * d, radius_j, req_j)
-        return 0.5 * (force_i + force_j), -0.25 * (slope_i + slope_j), 0.5 * dreq_i, 0.5 * dreq_j
     r_i = radical_plane_distance(d, radius_i, radius_j)
     r_j = d - r_i
     force_i, slope_i, dreq_i = _exact_side(law_id, params, r_i, radius_i, req_i)

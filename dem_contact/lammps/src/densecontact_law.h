@@ -393,6 +393,7 @@ inline void tabulated_scaled_force(const double *table, double rho, double &valu
 
 inline double radical_plane_distance(double distance, double radius_i, double radius_j)
 {
+  if (radius_i == radius_j) return 0.5 * distance;  // the mid-plane, as dem_contact.engine
   return (distance * distance + radius_i * radius_i - radius_j * radius_j) / (2.0 * distance);
 }
 
@@ -443,9 +444,8 @@ inline double pair_force(const double *p, const double *table, const Constants &
     dreq_i = dreq_j = 0.5 * dr_i;
     return force_i;
   }
-  // equal radii, different R_eq: both sides on the mid-plane (as dem_contact.engine._two_sided)
-  const double r_i = radius_i == radius_j ? 0.5 * d : radical_plane_distance(d, radius_i, radius_j);
-  const double r_j = radius_i == radius_j ? 0.5 * d : d - r_i;
+  const double r_i = radical_plane_distance(d, radius_i, radius_j);
+  const double r_j = d - r_i;
   double force_j, slope_j, dr_j;
   frenning_side<LAW>(p, table, k, r_i, radius_i, req_i, force_i, slope_i, dr_i);
   frenning_side<LAW>(p, table, k, r_j, radius_j, req_j, force_j, slope_j, dr_j);
