@@ -17,8 +17,9 @@ import pytest
 from validation.calibration import calibrate
 from validation.candidates import candidate
 from validation.cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING
-from validation.fem_data import DATA_DIR
+from validation.fem_data import DATA_DIR, convergence
 from validation.hydrostatic_comparison import error_rows, fem_uncertainty, hydrostatic_curves
+from validation.study_fem_dataset import RATE_LEVEL, RATE_PERIODS
 
 PROPOSED_ACCEPTED = (0.05, 0.10)
 """Held-out (median, maximum) error bounds of the proposal (P-1): the goal of issue 6."""
@@ -80,15 +81,23 @@ def test_calibrated_frenning_pressure_is_below_the_textbook_hardness(comparison)
     assert 1.7 < alpha < 2.3
 
 
-def test_fem_uncertainty_is_finite_where_a_convergence_table_exists(comparison):
+def test_fem_uncertainty_has_both_parts_where_a_convergence_table_exists(comparison):
+    """Discretisation and loading-rate parts are finite, and the rate part bounds the stored
+    n = 12 difference between the 30 T₁ and the slow run at every row."""
     curves, _, _ = comparison
     for case in HYDROSTATIC_CASES:
-        if not (DATA_DIR / f"convergence_{case.name}.csv").exists():
+        table = convergence(case.name, DATA_DIR)
+        if table is None:
             continue
         curve = curves[case.name]
         inside = curve.window(0.78, 0.98) & (curve.force > 0)
-        uncertainty = fem_uncertainty(case.name, curve, DATA_DIR)[inside]
-        assert np.all(np.isfinite(uncertainty)) and np.all(uncertainty >= 0.005)
+        discretisation, rate = (part[inside] for part in fem_uncertainty(case.name, curve, DATA_DIR))
+        assert np.all(np.isfinite(discretisation)) and np.all(discretisation >= 0.0)
+        assert np.all(np.isfinite(rate)) and rate.max() > 0.0
+        rows = (table["relative_position_x"] <= 0.98) & (table["relative_position_x"] >= 0.78)
+        slow = table[f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}"][rows]
+        change = np.abs(table[f"force_x_n{RATE_LEVEL}"][rows] - slow) / slow
+        assert np.all(table["force_x_rate_error"][rows] >= change - 1e-7)  # CSV: 9 digits
 
 
 def test_report_verdict_is_derived_from_the_error_rows(comparison):

@@ -58,8 +58,9 @@ def fem_rows(quick_curves, data_dir):
             if "force_x_extrapolated" in table:
                 reference = ("Richardson F*", table["relative_position_x"], table["force_x_extrapolated"])
             for key in table:
-                if key.startswith("force_x_n"):
-                    n = int(key[len("force_x_n"):])
+                level = key[len("force_x_n"):]
+                if key.startswith("force_x_n") and level.isdigit():  # not force_x_n12_P480
+                    n = int(level)
                     levels[n] = (f"dataset n={n}", table["relative_position_x"], table[key],
                                  index.get((case.name, n), np.nan))
         for curve in quick_curves.get(case.name, []):

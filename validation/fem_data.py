@@ -165,13 +165,16 @@ def run_scene(scene, directory, frames=0):
     return history, float(outcome["wall_time_seconds"])
 
 
-def quick_hydrostatic(case, n, directory, frames=0, outputs=220, to=0.78):
-    """Run (or read back) the hydrostatic octant of ``case`` at mesh level ``n`` into ``directory``."""
+def quick_hydrostatic(case, n, directory, frames=0, outputs=220, to=0.78, loading_periods=None):
+    """Run (or read back) the hydrostatic octant of ``case`` at mesh level ``n`` into ``directory``
+    (over ``loading_periods`` T₁; default: the scene's 30)."""
     from fem_reference import Material, hydrostatic, octant_mesh
+    from fem_reference.scenes import DEFAULT_LOADING_PERIODS
 
     material = Material(E=case.E, nu=case.nu, yield_stress=case.yield_stress)
     mesh = octant_mesh(radius=case.radius, n=n, m=mesh_shell_divisions(n))
-    scene = hydrostatic(material, mesh, to=to, outputs=outputs)
+    periods = DEFAULT_LOADING_PERIODS if loading_periods is None else loading_periods
+    scene = hydrostatic(material, mesh, to=to, outputs=outputs, loading_periods=periods)
     started = time.perf_counter()
     history, wall = run_scene(scene, directory, frames=frames)
     elapsed = time.perf_counter() - started

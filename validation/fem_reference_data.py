@@ -3,7 +3,8 @@
 From the hydrostatic runs at three mesh levels it writes, into its own directory, what
 ``validation/study_fem_dataset.py`` writes into ``validation/data/fem/``: ``<case>.csv`` (the
 finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error at
-every row, by that script's :func:`richardson`), the triaxial paths and the rigid-plastic
+every row, by that script's :func:`richardson`, and the loading-rate error of the n = 12 level
+against a slow run over 480 T₁ made here, by its :func:`rate_error`), the triaxial paths and the rigid-plastic
 hydrostatic check, and ``index.csv`` (case, level, file, wall time). The comparison stages then
 read this directory exactly as they read the committed one.
 """
@@ -14,10 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, Case
+from .cases import HYDROSTATIC_CASES, TRIAXIAL_CASE, TRIAXIAL_PATHS, Case
 from .fem_data import quick_hydrostatic, quick_triaxial
 
 QUANTITIES = ("force_x", "area_x", "equivalent_radius")
+RATE_LEVEL = 12
+"""Mesh level of the slow runs that measure the loading-rate error (as in the committed dataset)."""
 
 
 def _write_columns(path, columns):
@@ -44,6 +47,20 @@ def convergence_columns(levels):
     return table
 
 
+def rate_columns(curve, name, runs_dir, rows):
+    """The slow run of case ``name`` at ``curve``'s level (``RATE_PERIODS``), run or read back here,
+    and the loading-rate error of ``curve``'s first ``rows`` rows against it (columns as in the
+    committed dataset)."""
+    from .study_fem_dataset import RATE_PERIODS, rate_error, slow_case
+
+    case = next(c for c in HYDROSTATIC_CASES if c.name == name)
+    slow = quick_hydrostatic(case, curve.n, Path(runs_dir) / f"{slow_case(name)}_n{curve.n}",
+                             loading_periods=RATE_PERIODS)
+    rho, force = curve.rho[:rows], curve.force[:rows]
+    return {f"force_x_n{curve.n}_P{RATE_PERIODS}": np.interp(rho, slow.rho[::-1], slow.force[::-1]),
+            "force_x_rate_error": rate_error(rho, force, slow.rho, slow.force)}
+
+
 def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
     out_dir = Path(out_dir)
@@ -57,7 +74,10 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
             index.append({"case": name, "n": n, "file": f"{name}.csv" if curve is finest else "",
                           "wall_time_seconds": curve.wall_time})
         if len(by_level) >= 3:
-            _write_columns(out_dir / f"convergence_{name}.csv", convergence_columns(by_level))
+            table = convergence_columns(by_level)
+            if RATE_LEVEL in by_level:
+                table.update(rate_columns(by_level[RATE_LEVEL], name, runs_dir, len(table["relative_position_x"])))
+            _write_columns(out_dir / f"convergence_{name}.csv", table)
     n = mode.triaxial_level
     for path, rates in TRIAXIAL_PATHS.items():
         stem = f"triaxial_{path}_nu0.30_sy100"

@@ -14,9 +14,11 @@
   against ρ).
 
 The FEM is uncertain by its discretisation error (the Richardson estimate of
-``convergence_<case>.csv``, at the dataset's finest level) plus its quasi-static error (< 0.5 %
-when the loading time is doubled, issue 4); a law–FEM difference larger than that sum is
-*resolvable*. Without a convergence file the uncertainty is unknown (NaN).
+``convergence_<case>.csv``, at the dataset's finest level) plus its loading-rate error (the
+same file's ``force_x_rate_error``: the n = 12 level over 30 T₁ against a run over 480 T₁, where
+doubling the loading time changes the force by less than 0.5 %); a law–FEM difference larger
+than that sum is *resolvable*. Without a convergence file, or without the rate error in it, the
+uncertainty is unknown (NaN).
 """
 
 import csv
@@ -34,8 +36,6 @@ from .fem_data import convergence, dataset_curve
 from .plotting import LAW_STYLES, case_style, pyplot, save
 from .pressure_model import proposed_master_curve
 
-QUASI_STATIC_ERROR = 0.005
-"""Relative force change when the FEM loading time is doubled (issue 4 acceptance bound)."""
 RIGID_PLASTIC = ("rigid_plastic_hydrostatic_nu0.30_sy10", Case(0.3, 10e6))
 """The dataset's E/σy = 1000 hydrostatic run: the rigid-plastic limit of the R_eq collapse."""
 MAIN_LAWS = ("Model A+G (α=3, β=1)", "Model A+G", "Proposed (P-1)", "Storåkers",
@@ -75,22 +75,26 @@ def hydrostatic_curves(data_dir, fallback=None):
 
 
 def fem_uncertainty(case_name, curve, data_dir):
-    """Relative FEM uncertainty at each of ``curve``'s rows: Richardson error + quasi-static bound.
+    """Relative FEM uncertainty at each of ``curve``'s rows: (discretisation, loading rate).
 
     The discretisation part is ``force_x_error`` (Richardson, three levels) or, where only
     n = 12 and 16 have finished, ``force_x_difference`` = |F(16) − F(12)|/|F(16)| (an estimate
-    of the n = 16 error of the right size for a first- to second-order method). NaN where no
-    convergence table exists or the curve is not the dataset's finest level.
+    of the n = 16 error of the right size for a first- to second-order method); the rate part
+    is ``force_x_rate_error`` (module docstring). Both NaN where no convergence table exists or
+    the curve is not the dataset's finest level; either NaN where its column is missing.
     """
     table = convergence(case_name, data_dir)
+    unknown = np.full(curve.rho.shape, np.nan)
     if table is None or not curve.source.startswith("dataset"):
-        return np.full(curve.rho.shape, np.nan)
-    error = table.get("force_x_error", table.get("force_x_difference"))
-    if error is None:
-        return np.full(curve.rho.shape, np.nan)
+        return unknown, unknown
     rho = table["relative_position_x"]
     order = np.argsort(rho)
-    return np.interp(curve.rho, rho[order], error[order]) + QUASI_STATIC_ERROR
+
+    def at_rows(column):
+        return unknown if column is None else np.interp(curve.rho, rho[order], column[order])
+
+    return (at_rows(table.get("force_x_error", table.get("force_x_difference"))),
+            at_rows(table.get("force_x_rate_error")))
 
 
 def error_rows(curves, calibrations, data_dir, candidates=CANDIDATES):
@@ -106,7 +110,8 @@ def error_rows(curves, calibrations, data_dir, candidates=CANDIDATES):
             rho, errors, density = relative_errors(candidate, case, curve, parameters)
             summary = CaseErrors.from_errors(errors, density)
             inside = curve.window(*ERROR_WINDOW) & (curve.force > 0.0)
-            uncertainty = fem_uncertainty(case.name, curve, data_dir)[inside]
+            discretisation, rate = (part[inside] for part in fem_uncertainty(case.name, curve, data_dir))
+            uncertainty = discretisation + rate
             known = np.isfinite(uncertainty)
             rows.append({
                 "law": candidate.name, "kind": candidate.kind, "case": case.name, "label": case.label,
@@ -117,6 +122,8 @@ def error_rows(curves, calibrations, data_dir, candidates=CANDIDATES):
                 "signed_error_at_max": float(errors[np.argmax(np.abs(errors))]) if errors.size else float("nan"),
                 "median_dense": summary.median_dense, "max_dense": summary.max_dense,
                 "fem_uncertainty_median": float(np.median(uncertainty)) if known.all() else float("nan"),
+                "fem_rate_error_median": float(np.median(rate)) if np.isfinite(rate).all() else float("nan"),
+                "fem_rate_error_max": float(np.max(rate)) if np.isfinite(rate).all() else float("nan"),
                 "resolvable_fraction": float(np.mean(np.abs(errors) > uncertainty)) if known.all() else float("nan"),
                 "max_beyond_uncertainty": float(np.max(np.abs(errors) - uncertainty)) if known.all() else float("nan"),
             })

@@ -162,7 +162,7 @@ def goal_verdict(result, law, cases=HELD_OUT):
     if known:
         worst = max(known, key=lambda r: r["max_beyond_uncertainty"])
         sentences.append(
-            f"Less the FEM's own uncertainty (Richardson or n = 12/16 difference + 0.5 %; known for "
+            f"Less the FEM's own uncertainty (Richardson or n = 12/16 difference, plus the loading-rate error; known for "
             f"{len(known)} of the {len(rows)} cases), the largest error is {_pct(max(0.0, worst['max_beyond_uncertainty']))} "
             f"({worst['label']}): the part of the maximum the FEM can resolve.")
     beaten = []
@@ -297,9 +297,10 @@ All eight cases:
 
 ### Which differences are resolvable
 
-The FEM's uncertainty is its Richardson error estimate (n = 12, 16, 24) plus 0.5 % for the
-quasi-static loading; a row is *resolvable* where the law's error exceeds it (n/a: no convergence
-table for that case).
+The FEM's uncertainty is its Richardson error estimate (n = 12, 16, 24) plus its loading-rate
+error: how far the n = 12 run over the dataset's 30 T₁ lies from one over 480 T₁ (where doubling
+the loading time changes the force by < 0.5 %), widened to the largest value within ±2 rows (±0.002 in ρ); a
+row is *resolvable* where the law's error exceeds the sum (n/a: no convergence table for that case).
 
 {resolvability_table(result)}
 
@@ -434,6 +435,21 @@ def snapshot_section(context, report_dir):
     return "## 5. Snapshots\n\n" + "\n\n".join(parts) + "\n"
 
 
+def rate_limit(result):
+    """The limits item on the FEM reference's loading-rate error, from the error rows."""
+    rows = [r for r in result.rows if r["law"] == result.rows[0]["law"] and np.isfinite(r["fem_rate_error_max"])]
+    if not rows:
+        return ("The FEM reference's loading-rate error is not known here: its convergence tables hold no "
+                "slow runs (validation/data/fem/README.md, Loading rate).")
+    medians = [r["fem_rate_error_median"] for r in rows]
+    worst = max(rows, key=lambda r: r["fem_rate_error_max"])
+    return (f"The FEM reference is loaded over 30 T₁, which leaves a loading-rate error: against runs over 480 T₁ "
+            f"(n = 12) its wall forces differ, taken as the largest difference within ±2 rows (±0.002 in ρ), by a median "
+            f"{_pct(min(medians))}–{_pct(max(medians))} per case and at most {_pct(worst['fem_rate_error_max'])} ({worst['label']}; the maximum sits at the first contacts "
+            "or at the pore-closure knee, where a lag in ρ of 10⁻³ is a change of several percent). It is part of "
+            "the FEM uncertainty above (validation/data/fem/README.md, Loading rate).")
+
+
 def limits_section(context):
     result = context.hydrostatic
     coarse = [c for c, s in result.sources.items() if not s.startswith("dataset")]
@@ -441,10 +457,7 @@ def limits_section(context):
     items = [
         f"FEM levels used as reference: {', '.join(levels)}. Cases below n = 24 carry larger mesh errors, "
         "mostly at the first contact (ρ > 0.97) and near full density.",
-        "The FEM reference is loaded over 30 T₁, which leaves a loading-rate error: doubling the loading "
-        "time changes its wall forces by a median 0.3–0.4 % and at most 1.0 % (ν = 0.3) and 3.9 % (ν = 0.49, "
-        "at the pore-closure knee ρ ≈ 0.805, a lag of Δρ ≈ 10⁻³); errors of the law near full density "
-        "are to be read against that (validation/data/fem/README.md, Loading rate).",
+        rate_limit(result),
         "The calibration is a least-squares fit of ln F over ρ ∈ [0.78, 0.98] on four cases; the held-out "
         "cases share their materials' ranges (ν 0.3–0.49, E/σy 50–100): extrapolation to E/σy ≫ 100 "
         "(the rigid-plastic limit) is not tested by the error table.",

@@ -28,8 +28,6 @@ import os
 import time
 from pathlib import Path
 
-import numpy as np
-
 from densecontact import DivergenceError, io
 from fem_reference import Material, Simulation, force_smoothness as smoothness, hydrostatic, octant_mesh
 

@@ -3,7 +3,8 @@
 Cases (E = 10 GPa, R_p0 = 0.5 mm): the paper's eight hydrostatic cases ν ∈ {0.3, 0.4, 0.45, 0.49}
 × σy ∈ {100, 200} MPa to ρ = 0.78 at n = 12, 16 and 24 (m = round(2n/3)); triaxial paths (closed
 die 1:0:0, 1:0.5:0.5, 1:1:0.5) for ν = 0.3, σy = 100 MPa; a rigid-plastic check with E/σy = 1000
-(σy = 10 MPa), hydrostatic and between two plates.
+(σy = 10 MPa), hydrostatic and between two plates; and, per hydrostatic case, a slow run at n = 12
+over 480 T₁ instead of 30 T₁ that measures the dataset's loading-rate error.
 
 ``commands`` prints one ``python -m fem_reference …`` line per run (run them with ``nice -n 15``;
 each is resumable with ``--resume DIR``). ``extract`` reads the finished runs and
@@ -11,7 +12,8 @@ each is resumable with ``--resume DIR``). ``extract`` reads the finished runs an
 - prints, per hydrostatic case and at selected ρ, the force, contact area and R_eq at each level,
   the Richardson value f* and the observed order p solved from the three levels (refinement ratios
   4/3 and 3/2 differ, so p is the root of (h1^p − h2^p)/(h2^p − h3^p) = (f2 − f1)/(f3 − f2)), and
-  the error estimate |f3 − f*|/|f*| of the finest level;
+  the error estimate |f3 − f*|/|f*| of the finest level, and the loading-rate error
+  (:func:`rate_error`: n = 12 over 30 T₁ against n = 12 over 480 T₁);
 - writes ``validation/data/fem/``: one CSV per case at the finest level available (every second
   history row, Δρ = 0.001), ``convergence_<case>.csv`` (the levels, f*, p and error at every ρ),
   and ``index.csv`` (file, case, level, command, wall time, steps).
@@ -29,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 from scipy.optimize import brentq
 
 from densecontact import io
@@ -41,6 +44,18 @@ QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
 PLATES = "rigid_plastic_plates_nu0.30_sy10"
 SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
 TABLE_RHO = (0.98, 0.95, 0.90, 0.85, 0.82, 0.81, 0.80, 0.79, 0.78)
+RATE_PERIODS = 480
+"""Loading time [T₁] of the slow n = 12 run of each hydrostatic case, 16 × the dataset's 30 T₁;
+doubling it changes the wall force by less than 0.5 % (``validation/study_fem_rate.py``)."""
+RATE_LEVEL = 12
+RATE_BAND_ROWS = 5
+"""Rows (Δρ ≈ 0.001 apart) of the running maximum that widens the loading-rate error to a band:
+the pore-closure knee and the first contacts sit within one row of each other at n = 12, 16, 24."""
+
+
+def slow_case(case):
+    """Name of the slow (``RATE_PERIODS``) run of a hydrostatic case."""
+    return f"{case}_P{RATE_PERIODS}"
 
 
 def case_name(nu, sy):
@@ -61,6 +76,10 @@ def plan():
                  "hydrostatic --nu 0.3 --yield-stress 10e6 --n 16 --to 0.78"))
     runs.append((PLATES, 24,  # n = 24: the contact patch is small at first
                  "triaxial --rates 0,0,1 --start 2,2,1 --nu 0.3 --yield-stress 10e6 --n 24 --to 0.9"))
+    for nu, sy in HYDROSTATIC:
+        runs.append((slow_case(case_name(nu, sy)), RATE_LEVEL,
+                     f"hydrostatic --nu {nu} --yield-stress {sy}e6 --n {RATE_LEVEL} --to 0.78 "
+                     f"--loading-periods {RATE_PERIODS}"))
     return runs
 
 
@@ -99,6 +118,30 @@ def richardson(f1, f2, f3, h=(1 / 12, 1 / 16, 1 / 24)):
     return extrapolated, p, abs(f3 - extrapolated) / abs(extrapolated)
 
 
+def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS):
+    """Loading-rate error of a force curve: |F − F_slow|/F_slow, widened to a band.
+
+    The slow run's force is interpolated linearly at the rows ``rho`` (its rows sit at other
+    ρ, because the 2 T₁ ramp-up is a different share of its loading), and the relative
+    difference at each row is replaced by its largest value within ``window`` rows around it,
+    so that the band also covers a mesh level whose steep parts (the first contacts, the
+    pore-closure knee) sit a row or two away. 0 where both forces are 0.
+
+    Parameters
+    ----------
+    rho, force : ndarray
+        ρ = w/R_p0 (decreasing) and the face force [N] of the run loaded over 30 T₁.
+    slow_rho, slow_force : ndarray
+        The same of the slow run (``RATE_PERIODS``).
+    window : int
+        Rows of the running maximum (odd).
+    """
+    slow = np.interp(rho, slow_rho[::-1], slow_force[::-1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        change = np.where(slow > 0.0, np.abs(force - slow) / slow, np.where(force == 0.0, 0.0, np.inf))
+    return maximum_filter1d(change, size=window, mode="nearest")
+
+
 def rows_every(history, stride=2):
     return {name: values[::stride] for name, values in history.items()}
 
@@ -123,8 +166,9 @@ def extract(runs):
         index.append({"case": case, "n": n, "command": command("RUNS", case, n, arguments).replace("RUNS/", "/work/runs/fem/"),
                       "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"]})
     finest = {}
+    slow = {slow_case(case_name(nu, sy)) for nu, sy in HYDROSTATIC}
     for entry in index:
-        if entry["n"] >= finest.get(entry["case"], {"n": 0})["n"]:
+        if entry["case"] not in slow and entry["n"] >= finest.get(entry["case"], {"n": 0})["n"]:
             finest[entry["case"]] = entry
     for case, entry in finest.items():
         history = io.read_history(Path(runs) / f"{case}_n{entry['n']}")
@@ -146,7 +190,7 @@ def extract(runs):
     print(f"wrote {len(finest)} case files, index.csv and README.md to {DATA}")
 
 
-README_HEAD = """# FEM reference dataset (fem_reference, issue 4)
+README_HEAD = r"""# FEM reference dataset (fem_reference, issue 4)
 
 Single-particle wall-compression histories from `fem_reference`: the paper's eight hydrostatic
 cases, triaxial paths and a rigid-plastic check. E = 10 GPa, R_p0 = 0.5 mm, compressible
@@ -278,7 +322,7 @@ def convergence_table(runs, nu, sy):
         if finished(directory):
             histories[n] = rows_every(io.read_history(directory))
     if len(histories) < 3:
-        return two_level_table(case, histories)
+        return two_level_table(runs, case, histories)
     rho = histories[LEVELS[-1]]["relative_position_x"]
     table = {"relative_position_x": rho}
     for name in QUANTITIES + ("force_x_smoothed",):
@@ -290,16 +334,21 @@ def convergence_table(runs, nu, sy):
             table[f"{name}_n{n}"] = values
         fits = np.array([richardson(*f) if f[2] != 0 else (0.0, math.nan, math.nan) for f in zip(*levels)])
         table[f"{name}_extrapolated"], table[f"{name}_order"], table[f"{name}_error"] = fits.T
+    table.update(rate_columns(runs, case, histories, rho))
+    rate = table.get("force_x_rate_error", np.full(rho.shape, np.nan))
     write_csv(DATA / f"convergence_{case}.csv", table)
-    out = [f"\n{case}: Richardson from n = {LEVELS} (error = |f(n=24) − f*|/|f*|; F̃: force averaged over 11 rows)"]
-    out.append("  ρ      F12 [N]   F16 [N]   F24 [N]   F* [N]    p     err F    err F̃   A24 [mm²]  p_A   err A    err R_eq")
+    out = [f"\n{case}: Richardson from n = {LEVELS} (error = |f(n=24) − f*|/|f*|; F̃: force averaged over 11 rows; "
+           f"rate: loading-rate error, n = {RATE_LEVEL} over 30 against {RATE_PERIODS} T₁)"]
+    out.append("  ρ      F12 [N]   F16 [N]   F24 [N]   F* [N]    p     err F    err F̃   rate     A24 [mm²]  p_A   err A    err R_eq")
     for target in TABLE_RHO:
         i = int(np.argmin(np.abs(rho - target)))
         out.append(f"  {rho[i]:.3f}  " + "  ".join(f"{table[f'force_x_n{n}'][i]:8.3f}" for n in LEVELS)
               + f"  {table['force_x_extrapolated'][i]:8.3f}  {table['force_x_order'][i]:4.2f}  "
-              f"{table['force_x_error'][i]:6.2%}  {table['force_x_smoothed_error'][i]:6.2%}   {table['area_x_n24'][i] * 1e6:8.4f}   "
+              f"{table['force_x_error'][i]:6.2%}  {table['force_x_smoothed_error'][i]:6.2%}  {rate[i]:6.2%}   "
+              f"{table['area_x_n24'][i] * 1e6:8.4f}   "
               f"{table['area_x_order'][i]:4.2f}  {table['area_x_error'][i]:6.2%}   "
               f"{table['equivalent_radius_error'][i]:.1e}")
+    out += rate_summary(rho, table)
     for low, high in ((0.78, 0.98), (0.78, 0.95)):
         inside = (rho >= low) & (rho <= high)
         for name in ("force_x", "force_x_smoothed", "area_x"):
@@ -310,7 +359,33 @@ def convergence_table(runs, nu, sy):
     return out
 
 
-def two_level_table(case, histories):
+def rate_columns(runs, case, histories, rho):
+    """``force_x_n12_P480`` (the slow run at the rows ``rho``) and ``force_x_rate_error``
+    (:func:`rate_error` of the n = 12 level); {} while the slow run or that level is unfinished."""
+    directory = Path(runs) / f"{slow_case(case)}_n{RATE_LEVEL}"
+    if RATE_LEVEL not in histories or not finished(directory):
+        return {}
+    slow = io.read_history(directory)
+    slow_rho, slow_force = slow["relative_position_x"], slow["force_x"]
+    return {f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}": np.interp(rho, slow_rho[::-1], slow_force[::-1]),
+            "force_x_rate_error": rate_error(rho, histories[RATE_LEVEL]["force_x"], slow_rho, slow_force)}
+
+
+def rate_summary(rho, table):
+    """Lines on the loading-rate error over ρ ∈ [0.78, 0.98], if the table has it."""
+    if "force_x_rate_error" not in table:
+        return [f"  loading-rate error: the slow n = {RATE_LEVEL} run ({RATE_PERIODS} T₁) is not finished"]
+    inside = (rho >= 0.78) & (rho <= 0.98)
+    slow = table[f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}"][inside]
+    change = np.abs(table[f"force_x_n{RATE_LEVEL}"][inside] - slow) / slow
+    band = table["force_x_rate_error"][inside]
+    return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, 30 T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
+            f"median {np.median(change):.2%}, max {change.max():.2%} at ρ = {rho[inside][np.argmax(change)]:.3f}, "
+            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as a band (max over {RATE_BAND_ROWS} rows): "
+            f"median {np.median(band):.2%}"]
+
+
+def two_level_table(runs, case, histories):
     """Where only two levels are finished: ``convergence_<case>.csv`` with both levels and the
     relative difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)| (no Richardson value)."""
     out = [f"\n{case}: levels {sorted(histories)} finished; Richardson needs {LEVELS}"]
@@ -323,6 +398,7 @@ def two_level_table(case, histories):
         table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
         with np.errstate(invalid="ignore", divide="ignore"):
             table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
+    table.update(rate_columns(runs, case, histories, rho))
     write_csv(DATA / f"convergence_{case}.csv", table)
     out.append(f"  ρ      F{coarse} [N]   F{fine} [N]   |ΔF|/F   A{fine} [mm²]  |ΔA|/A")
     for target in TABLE_RHO:
@@ -335,7 +411,7 @@ def two_level_table(case, histories):
         difference = table[f"{name}_difference"][inside]
         out.append(f"  |{name}(n={fine}) − {name}(n={coarse})|/{name} over ρ ∈ [0.78, 0.98]: "
                    f"median {np.nanmedian(difference):.2%}, max {np.nanmax(difference):.2%}")
-    return out
+    return out + rate_summary(rho, table)
 
 
 def moving_average(values, window=SMOOTHING_ROWS):

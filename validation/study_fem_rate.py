@@ -8,7 +8,13 @@ difference between the wall force and the symmetry-plane reaction (inertia plus 
 The quasi-static criterion of the issue is a change below 0.5 %. Runs are kept in ``--runs`` and
 reused, so the study can be interrupted and rerun.
 
+``--correct-from M`` asks whether the rate change measured on a coarser mesh M can correct the
+fast run of level n: for the first and last loading time it predicts the slow force at level n
+as F_fast(n) + [F_slow(M) − F_fast(M)] and prints the largest and median error of that
+prediction next to that of the uncorrected fast run.
+
     nice -n 15 python validation/study_fem_rate.py [--n 12 --cases 0.3:100e6,0.49:100e6 --periods 15,30,60]
+    nice -n 15 python validation/study_fem_rate.py --n 16 --periods 30,480 --correct-from 12
 """
 
 import argparse
@@ -61,6 +67,25 @@ def compare(slow, fast):
     return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max(), np.mean(change > 0.005)
 
 
+def at_rows(history, rho, name="force_x"):
+    """``history[name]`` linearly interpolated at the positions ``rho`` (ρ falls with time)."""
+    return np.interp(rho, history["relative_position_x"][::-1], history[name][::-1])
+
+
+def correction_errors(fast, slow, coarse_fast, coarse_slow):
+    """(max, median) relative error over ``RANGE`` of the fast run and of the corrected fast run
+    F_fast + (F_slow − F_fast) of the coarse level, both against the slow run of the fine level."""
+    rho = fast["relative_position_x"]
+    inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
+    truth = at_rows(slow, rho)[inside]
+    change = (at_rows(coarse_slow, rho) - at_rows(coarse_fast, rho))[inside]
+    errors = []
+    for estimate in (fast["force_x"][inside], fast["force_x"][inside] + change):
+        relative = np.abs(estimate - truth) / truth
+        errors += [relative.max(), np.median(relative)]
+    return errors
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=12)
@@ -72,6 +97,8 @@ def main():
                         help="history rows per run (the dataset's 440 rows are 5e-4 apart in ρ; more rows "
                              "remove the error of interpolating one run at the other's ρ where F is steep)")
     parser.add_argument("--runs", default="/work/runs/fem/rate")
+    parser.add_argument("--correct-from", type=int, default=None, metavar="M",
+                        help="also correct the fast run by the rate change of mesh level M (module docstring)")
     args = parser.parse_args()
     periods = [float(p) for p in args.periods.split(",")]
     print(f"hydrostatic to ρ = 0.78, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1, {args.outputs} rows; "
@@ -92,6 +119,15 @@ def main():
             timing = "reused" if elapsed is None else f"{elapsed:.0f} s"
             print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  {above:6.0%}  "
                   f"{where:.3f}  {shift:.1e}  {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
+        if args.correct_from is not None:
+            first, last = periods[0], periods[-1]
+            coarse = [run_case(args.runs, args.correct_from, nu, yield_stress, p, args.damping, args.ramp,
+                               args.outputs)[0] for p in (first, last)]
+            raw_max, raw_median, max_error, median_error = correction_errors(
+                histories[first][0], histories[last][0], *coarse)
+            print(f"      F({first:g} T1) against F({last:g} T1) at n = {args.n}: max {raw_max:.2%}, median {raw_median:.2%}; "
+                  f"corrected by the change at n = {args.correct_from}: max {max_error:.2%}, median {median_error:.2%}",
+                  flush=True)
     print(f"load average {os.getloadavg()}")
 
 

@@ -1,0 +1,53 @@
+"""The dataset script's estimators against closed forms: Richardson extrapolation and the
+loading-rate error band (``validation/study_fem_dataset.py``)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from validation.study_fem_dataset import RATE_BAND_ROWS, observed_order, rate_error, richardson
+
+
+@pytest.mark.parametrize("order", [1.0, 1.5, 2.0])
+def test_richardson_recovers_limit_and_order_of_a_power_law(order):
+    h = (1 / 12, 1 / 16, 1 / 24)  # the dataset's levels: unequal refinement ratios 4/3 and 3/2
+    limit, constant = 3.7, -2.5
+    values = [limit + constant * step**order for step in h]
+    extrapolated, p, error = richardson(*values, h=h)
+    assert p == pytest.approx(order, rel=1e-9)
+    assert extrapolated == pytest.approx(limit, rel=1e-12)
+    assert error == pytest.approx(abs(values[2] - limit) / limit, rel=1e-9)
+
+
+def test_richardson_falls_back_where_the_levels_are_not_monotone():
+    assert math.isnan(observed_order(1.0, 1.2, 1.1))
+    extrapolated, p, error = richardson(1.0, 1.2, 1.1)
+    assert math.isnan(p) and extrapolated == 1.1 and error == pytest.approx(2 * 0.1 / 1.1)
+
+
+def test_rate_error_of_a_lagging_exponential_is_the_closed_form():
+    # slow run F = exp(−aρ) on its own rows; the fast one lags by λ: F_fast(ρ) = exp(−a(ρ − λ))
+    a, lag = 200.0, 1.5e-4
+    rho = np.linspace(0.98, 0.78, 201)
+    slow_rho = np.linspace(1.0, 0.78, 4001)
+    band = rate_error(rho, np.exp(-a * (rho - lag)), slow_rho, np.exp(-a * slow_rho))
+    expected = math.expm1(a * lag)
+    interpolation = a**2 * (slow_rho[0] - slow_rho[1]) ** 2 / 8  # linear interpolation of exp(−aρ)
+    assert np.allclose(band, expected, rtol=0, atol=interpolation)
+
+
+def test_rate_error_band_spreads_a_one_row_difference_over_the_window():
+    rho = np.linspace(0.98, 0.78, 101)
+    force = np.ones_like(rho)
+    force[50] = 1.02
+    band = rate_error(rho, force, rho.copy(), np.ones_like(rho))
+    half = RATE_BAND_ROWS // 2
+    assert np.allclose(band[50 - half:51 + half], 0.02)
+    assert np.all(band[:50 - half] == 0.0) and np.all(band[51 + half:] == 0.0)
+
+
+def test_rate_error_is_zero_where_both_forces_vanish_and_infinite_where_only_the_slow_one_does():
+    rho = np.array([1.0, 0.99, 0.98])
+    band = rate_error(rho, np.array([0.0, 0.0, 1.0]), rho.copy(), np.array([0.0, 0.0, 0.0]), window=1)
+    assert band[0] == 0.0 and band[1] == 0.0 and band[2] == np.inf
