@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from validation.study_fem_dataset import RATE_BAND_ROWS, observed_order, rate_error, richardson
+from validation.study_fem_dataset import RATE_BAND_ROWS, RATE_SAFETY, observed_order, rate_error, richardson
 
 
 @pytest.mark.parametrize("order", [1.0, 1.5, 2.0])
@@ -31,17 +31,19 @@ def test_rate_error_of_a_lagging_exponential_is_the_closed_form():
     a, lag = 200.0, 1.5e-4
     rho = np.linspace(0.98, 0.78, 201)
     slow_rho = np.linspace(1.0, 0.78, 4001)
-    band = rate_error(rho, np.exp(-a * (rho - lag)), slow_rho, np.exp(-a * slow_rho))
+    band = rate_error(rho, np.exp(-a * (rho - lag)), slow_rho, np.exp(-a * slow_rho), safety=1.0)
     expected = math.expm1(a * lag)
     interpolation = a**2 * (slow_rho[0] - slow_rho[1]) ** 2 / 8  # linear interpolation of exp(−aρ)
     assert np.allclose(band, expected, rtol=0, atol=interpolation)
+    scaled = rate_error(rho, np.exp(-a * (rho - lag)), slow_rho, np.exp(-a * slow_rho))
+    assert np.allclose(scaled, RATE_SAFETY * band, rtol=1e-15, atol=0)
 
 
 def test_rate_error_band_spreads_a_one_row_difference_over_the_window():
     rho = np.linspace(0.98, 0.78, 101)
     force = np.ones_like(rho)
     force[50] = 1.02
-    band = rate_error(rho, force, rho.copy(), np.ones_like(rho))
+    band = rate_error(rho, force, rho.copy(), np.ones_like(rho), safety=1.0)
     half = RATE_BAND_ROWS // 2
     assert np.allclose(band[50 - half:51 + half], 0.02)
     assert np.all(band[:50 - half] == 0.0) and np.all(band[51 + half:] == 0.0)

@@ -51,6 +51,12 @@ RATE_LEVEL = 12
 RATE_BAND_ROWS = 5
 """Rows (Δρ ≈ 0.001 apart) of the running maximum that widens the loading-rate error to a band:
 the pore-closure knee and the first contacts sit within one row of each other at n = 12, 16, 24."""
+RATE_SAFETY = 2.0
+"""Factor on the n = 12 band: the loading-rate change of a finer mesh is larger in places.
+At n = 16 (``python validation/study_fem_rate.py --n 16 --cases 0.3:100e6,0.49:100e6 --periods
+30,480 --correct-from 12``) the change from 30 to 480 T₁ leaves the undoubled n = 12 band at 22 %
+(ν = 0.3) and 13 % (ν = 0.49) of the rows, by up to 0.75 %, and twice the band at one row each
+(ν = 0.3: ρ = 0.961, a node entering contact, by 0.44 %; ν = 0.49: by 0.02 %)."""
 
 
 def slow_case(case):
@@ -118,14 +124,15 @@ def richardson(f1, f2, f3, h=(1 / 12, 1 / 16, 1 / 24)):
     return extrapolated, p, abs(f3 - extrapolated) / abs(extrapolated)
 
 
-def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS):
-    """Loading-rate error of a force curve: |F − F_slow|/F_slow, widened to a band.
+def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=RATE_SAFETY):
+    """Loading-rate error of a force curve: ``safety`` × |F − F_slow|/F_slow, widened to a band.
 
     The slow run's force is interpolated linearly at the rows ``rho`` (its rows sit at other
     ρ, because the 2 T₁ ramp-up is a different share of its loading), and the relative
     difference at each row is replaced by its largest value within ``window`` rows around it,
     so that the band also covers a mesh level whose steep parts (the first contacts, the
-    pore-closure knee) sit a row or two away. 0 where both forces are 0.
+    pore-closure knee) sit a row or two away; ``safety`` covers the larger rate error of the
+    finer levels (``RATE_SAFETY``). 0 where both forces are 0.
 
     Parameters
     ----------
@@ -135,11 +142,13 @@ def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS):
         The same of the slow run (``RATE_PERIODS``).
     window : int
         Rows of the running maximum (odd).
+    safety : float
+        Factor on the band, >= 1.
     """
     slow = np.interp(rho, slow_rho[::-1], slow_force[::-1])
     with np.errstate(invalid="ignore", divide="ignore"):
         change = np.where(slow > 0.0, np.abs(force - slow) / slow, np.where(force == 0.0, 0.0, np.inf))
-    return maximum_filter1d(change, size=window, mode="nearest")
+    return safety * maximum_filter1d(change, size=window, mode="nearest")
 
 
 def rows_every(history, stride=2):
@@ -224,11 +233,14 @@ Conventions the comparison with the contact law needs:
 
 ## Loading rate
 
-`nice -n 15 python validation/study_fem_rate.py --n 12 --periods 15,30,60,120,240` (and `--cases
-0.49:100e6 --periods 120,240,480,960`) compares wall
-forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is doubled (ξ = 0.05, ramp 2 T₁; the
-slower run linearly interpolated at the faster run's ρ); `--outputs 4400` repeats it with ten times
-finer history rows, which removes the interpolation error where F is steep:
+`nice -n 15 python validation/study_fem_rate.py --n 12 --cases NU:SY --periods P1,P2,…` compares
+wall forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is doubled (ξ = 0.05, ramp
+2 T₁; the slower run linearly interpolated at the faster run's ρ); `--outputs 4400` repeats it with
+ten times finer history rows, which removes the interpolation error where F is steep. The rows
+below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--cases 0.49:100e6
+--periods 15,30,60,120,240,480,960`, `--cases 0.4:100e6,0.3:200e6,0.4:200e6 --periods 120,240,480`,
+`--cases 0.45:100e6 --periods 240,480,960`, `--cases 0.45:200e6 --periods 240,480` and `--cases
+0.49:200e6 --periods 480,960`:
 
 | mesh, case | P → 2P [T₁] | max \|ΔF\|/F | median | where the max is | max KE/IE at P |
 |---|---|---|---|---|---|
@@ -236,21 +248,58 @@ finer history rows, which removes the interpolation error where F is steep:
 | n = 12, ν = 0.3, σy = 100 MPa | **30 → 60** | 1.03 % (1.05 % with 4400 rows) | **0.34 %** | ρ = 0.814 | 2.9e-3 |
 | n = 12, ν = 0.3, σy = 100 MPa | 60 → 120 | 0.45 % (0.56 %) | 0.16 % | ρ = 0.965 | 5.4e-4 |
 | n = 12, ν = 0.3, σy = 100 MPa | 120 → 240 | 0.27 % | 0.07 % | ρ = 0.801 | 1.4e-4 |
+| n = 12, ν = 0.3, σy = 100 MPa | 240 → 480 | 0.21 % | 0.04 % | ρ = 0.965 | 3.2e-5 |
+| n = 12, ν = 0.3, σy = 200 MPa | 120 → 240 | 0.21 % | 0.04 % | ρ = 0.966 | 1.2e-4 |
+| n = 12, ν = 0.3, σy = 200 MPa | 240 → 480 | 0.09 % | 0.02 % | ρ = 0.942 | 2.7e-5 |
+| n = 12, ν = 0.4, σy = 100 MPa | 120 → 240 | 0.35 % | 0.07 % | ρ = 0.808 | 1.1e-4 |
+| n = 12, ν = 0.4, σy = 100 MPa | 240 → 480 | 0.19 % | 0.04 % | ρ = 0.802 | 3.0e-5 |
+| n = 12, ν = 0.4, σy = 200 MPa | 120 → 240 | 0.18 % | 0.04 % | ρ = 0.971 | 9.7e-5 |
+| n = 12, ν = 0.4, σy = 200 MPa | 240 → 480 | 0.21 % | 0.02 % | ρ = 0.964 | 2.5e-5 |
+| n = 12, ν = 0.45, σy = 100 MPa | 240 → 480 | 0.36 % | 0.04 % | ρ = 0.966 | 3.3e-5 |
+| n = 12, ν = 0.45, σy = 100 MPa | 480 → 960 | 0.33 % | 0.02 % | ρ = 0.969 | 7.7e-6 |
+| n = 12, ν = 0.45, σy = 200 MPa | 240 → 480 | 0.19 % | 0.02 % | ρ = 0.965 | 2.3e-5 |
 | n = 12, ν = 0.49, σy = 100 MPa | 15 → 30 | 11.3 % | 1.12 % | ρ = 0.804 | 1.8e-2 |
 | n = 12, ν = 0.49, σy = 100 MPa | **30 → 60** | 3.85 % (4.04 %) | **0.38 %** | ρ = 0.804 | 4.0e-3 |
 | n = 12, ν = 0.49, σy = 100 MPa | 60 → 120 | 2.95 % (1.87 %) | 0.16 % | ρ = 0.805 | 9.7e-4 |
 | n = 12, ν = 0.49, σy = 100 MPa | 120 → 240 | 1.55 % | 0.07 % | ρ = 0.805 | 2.2e-4 |
 | n = 12, ν = 0.49, σy = 100 MPa | 240 → 480 | 0.92 % | 0.03 % | ρ = 0.805 | 5.7e-5 |
 | n = 12, ν = 0.49, σy = 100 MPa | 480 → 960 | 0.24 % | 0.02 % | ρ = 0.805 | 1.4e-5 |
+| n = 12, ν = 0.49, σy = 200 MPa | 480 → 960 | 0.27 % | 0.01 % | ρ = 0.957 | 6.4e-6 |
 
-The dataset uses 30 T₁, and **does not meet the 0.5 % criterion**: the median change does (0.34 %,
-0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of the rows
-change by more than 0.5 %. The change is first order in the loading rate (it halves with each
-doubling). For ν = 0.3 the criterion holds from 120 T₁ on; for ν = 0.49 the maximum sits at the
-knee where the pores close and the force rises tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805), the curves of
-two loading times there are shifted by Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁), and
-the criterion holds from 480 T₁ on (480 → 960: 0.24 %); at n = 24 that is some 2 h per case on 2
-idle cores here. Read the data with those position uncertainties near full density.
+**From 480 T₁ on the criterion holds for every case** (for ν ≤ 0.4 already from 240 T₁, for
+ν = 0.3 from 120 T₁). The change is first order in the loading rate (it halves with each
+doubling). For ν = 0.49 the maximum sits at the knee where the pores close and the force rises
+tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
+Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁).
+
+**The dataset uses 30 T₁ and does not meet the criterion**: the median change on doubling does
+(0.34 %, 0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of
+the rows change by more than 0.5 %. A dataset at 480 T₁ costs 16 × the run times below: for
+ν = 0.49 at n = 24 some 2.1 h per case on 2 idle threads (16 × the 8.0 min of
+`validation/bench_fem_scenes.py`), about 10 h for the n = 24 level.
+
+**Its loading-rate error is measured instead.** Each hydrostatic case also has a run at n = 12
+over 480 T₁ (`<case>_P480` in `index.csv`). `convergence_<case>.csv` holds its force at the
+dataset's rows (`force_x_n12_P480`) and `force_x_rate_error`: twice the largest value of
+|F(n = 12, 30 T₁) − F(n = 12, 480 T₁)|/F(n = 12, 480 T₁) within ±2 rows (Δρ = ±0.002: the knee and
+the first contacts sit within one row of each other at n = 12, 16 and 24; the factor 2 because a
+finer mesh changes more, below). The undoubled difference is printed per case with the
+convergence tables at the end of this file: its median is 0.30–0.61 %, its maximum 0.77–4.74 %
+(ν = 0.49, σy = 100 MPa, at the knee). The validation (`python -m validation`) adds
+`force_x_rate_error` to the Richardson error as the FEM's uncertainty.
+
+**A finer mesh changes more, and a correction does not transfer.** `python
+validation/study_fem_rate.py --n 16 --cases 0.3:100e6,0.49:100e6 --periods 30,480 --correct-from 12`
+repeats the 30 → 480 T₁ comparison at n = 16: on every history row (not every second, as in
+the CSVs) the largest change grows from 1.32 % (n = 12) to
+1.50 % for ν = 0.3 and from 4.80 % to 5.52 % for ν = 0.49, the median stays (0.62 → 0.64 %, 0.60 →
+0.61 %). Twice the n = 12 band covers the n = 16 change at all rows but one per case (ν = 0.3:
+ρ = 0.961, where a node enters contact, by 0.44 %; ν = 0.49: by 0.02 %); the undoubled band misses
+22 % and 13 % of the rows by up to 0.75 %. Correcting the n = 16 curve by the n = 12 change instead
+(F₁₆(30 T₁) + F₁₂(480 T₁) − F₁₂(30 T₁)) lowers its median difference from the n = 16 run over
+480 T₁ to 0.15 % and 0.25 %, but its maximum only to 1.25 % and 2.47 %: the knee and the first
+contacts sit at slightly different ρ on each mesh. So the rate difference is an uncertainty of the
+dataset, not a correction to it.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
 15,30,60 --damping XI`) the largest change for ν = 0.3 / 0.49 is 1.41 % / 3.75 % at ξ = 0.01,
@@ -291,8 +340,9 @@ def write_readme(index, report):
               "order `<q>_order` (NaN where the three levels are not monotone) and the error estimate "
               "`<q>_error` = |q(24) − q*|/|q*| (2|q(24) − q(16)|/|q(24)| where the order is NaN); "
               "where only n = 12 and 16 are finished, `convergence_<case>.csv` holds the two levels and "
-              "`<q>_difference` = |q(16) − q(12)|/|q(16)| instead (no Richardson value); "
-              "`index.csv`: this table.", "",
+              "`<q>_difference` = |q(16) − q(12)|/|q(16)| instead (no Richardson value); both also hold "
+              "`force_x_n12_P480` and `force_x_rate_error` (Loading rate, above); "
+              "`index.csv`: this table (the slow runs as cases `<case>_P480`).", "",
               "Contact-area columns and code revisions: `fem_reference/surface.py` was last edited while "
               "the dataset was running, so the runs started before that edit (marked `earlier surface.py` "
               "in the check at the end of this file) computed `area_*` and `tributary_area_*` with the "
@@ -381,7 +431,7 @@ def rate_summary(rho, table):
     band = table["force_x_rate_error"][inside]
     return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, 30 T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
             f"median {np.median(change):.2%}, max {change.max():.2%} at ρ = {rho[inside][np.argmax(change)]:.3f}, "
-            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as a band (max over {RATE_BAND_ROWS} rows): "
+            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as the uncertainty ({RATE_SAFETY:g} × max over {RATE_BAND_ROWS} rows): "
             f"median {np.median(band):.2%}"]
 
 

@@ -11,7 +11,9 @@ reused, so the study can be interrupted and rerun.
 ``--correct-from M`` asks whether the rate change measured on a coarser mesh M can correct the
 fast run of level n: for the first and last loading time it predicts the slow force at level n
 as F_fast(n) + [F_slow(M) − F_fast(M)] and prints the largest and median error of that
-prediction next to that of the uncorrected fast run.
+prediction next to that of the uncorrected fast run, and how often the fast run's error at level
+n leaves the rate-error band of level M, without and with the safety factor that makes it the
+dataset's FEM uncertainty (``study_fem_dataset.RATE_SAFETY``).
 
     nice -n 15 python validation/study_fem_rate.py [--n 12 --cases 0.3:100e6,0.49:100e6 --periods 15,30,60]
     nice -n 15 python validation/study_fem_rate.py --n 16 --periods 30,480 --correct-from 12
@@ -27,6 +29,7 @@ import numpy as np
 from densecontact import io
 from fem_reference import Material, hydrostatic, octant_mesh
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
+from validation.study_fem_dataset import RATE_SAFETY, rate_error
 
 RADIUS = 0.5e-3
 MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
@@ -73,16 +76,25 @@ def at_rows(history, rho, name="force_x"):
 
 
 def correction_errors(fast, slow, coarse_fast, coarse_slow):
-    """(max, median) relative error over ``RANGE`` of the fast run and of the corrected fast run
-    F_fast + (F_slow − F_fast) of the coarse level, both against the slow run of the fine level."""
+    """Errors over ``RANGE``, at every second row of the fast run of the fine level (the rows of
+    the dataset's CSVs), against the slow run of the fine level: (max, median) of the fast run,
+    (max, median) of the fast run corrected by the coarse level's change F_slow − F_fast, and the
+    fraction of rows and the largest amount by which the fast run's error exceeds the coarse
+    level's rate-error band (``study_fem_dataset.rate_error``, the dataset's FEM uncertainty)."""
+    fast = {name: values[::2] for name, values in fast.items()}  # the dataset's rows (Δρ ≈ 0.001)
     rho = fast["relative_position_x"]
     inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
     truth = at_rows(slow, rho)[inside]
-    change = (at_rows(coarse_slow, rho) - at_rows(coarse_fast, rho))[inside]
+    coarse = at_rows(coarse_fast, rho)
+    change = (at_rows(coarse_slow, rho) - coarse)[inside]
     errors = []
     for estimate in (fast["force_x"][inside], fast["force_x"][inside] + change):
         relative = np.abs(estimate - truth) / truth
         errors += [relative.max(), np.median(relative)]
+    for safety in (1.0, RATE_SAFETY):
+        band = rate_error(rho, coarse, coarse_slow["relative_position_x"], coarse_slow["force_x"], safety=safety)
+        excess = np.abs(fast["force_x"][inside] - truth) / truth - band[inside]
+        errors += [np.mean(excess > 0.0), max(excess.max(), 0.0)]
     return errors
 
 
@@ -123,11 +135,13 @@ def main():
             first, last = periods[0], periods[-1]
             coarse = [run_case(args.runs, args.correct_from, nu, yield_stress, p, args.damping, args.ramp,
                                args.outputs)[0] for p in (first, last)]
-            raw_max, raw_median, max_error, median_error = correction_errors(
+            raw_max, raw_median, max_error, median_error, *outside = correction_errors(
                 histories[first][0], histories[last][0], *coarse)
             print(f"      F({first:g} T1) against F({last:g} T1) at n = {args.n}: max {raw_max:.2%}, median {raw_median:.2%}; "
-                  f"corrected by the change at n = {args.correct_from}: max {max_error:.2%}, median {median_error:.2%}",
-                  flush=True)
+                  f"corrected by the change at n = {args.correct_from}: max {max_error:.2%}, median {median_error:.2%}\n"
+                  f"      outside the n = {args.correct_from} rate-error band: {outside[0]:.0%} of rows, by at most "
+                  f"{outside[1]:.2%}; outside {RATE_SAFETY:g} × the band (the dataset's FEM uncertainty): "
+                  f"{outside[2]:.0%} of rows, by at most {outside[3]:.2%}", flush=True)
     print(f"load average {os.getloadavg()}")
 
 
