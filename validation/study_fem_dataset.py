@@ -239,8 +239,8 @@ wall forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is double
 ten times finer history rows, which removes the interpolation error where F is steep. The rows
 below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--cases 0.49:100e6
 --periods 15,30,60,120,240,480,960`, `--cases 0.4:100e6,0.3:200e6,0.4:200e6 --periods 120,240,480`,
-`--cases 0.45:100e6 --periods 240,480,960`, `--cases 0.45:200e6 --periods 240,480` and `--cases
-0.49:200e6 --periods 480,960`:
+`--cases 0.45:100e6 --periods 240,480,960`, `--cases 0.45:200e6 --periods 240,480`, `--cases
+0.49:200e6 --periods 480,960`, and at n = 16 `--n 16 --cases 0.3:100e6 --periods 30,120,240,480`:
 
 | mesh, case | P → 2P [T₁] | max \|ΔF\|/F | median | where the max is | max KE/IE at P |
 |---|---|---|---|---|---|
@@ -249,6 +249,8 @@ below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--c
 | n = 12, ν = 0.3, σy = 100 MPa | 60 → 120 | 0.45 % (0.56 %) | 0.16 % | ρ = 0.965 | 5.4e-4 |
 | n = 12, ν = 0.3, σy = 100 MPa | 120 → 240 | 0.27 % | 0.07 % | ρ = 0.801 | 1.4e-4 |
 | n = 12, ν = 0.3, σy = 100 MPa | 240 → 480 | 0.21 % | 0.04 % | ρ = 0.965 | 3.2e-5 |
+| n = 16, ν = 0.3, σy = 100 MPa | 120 → 240 | 0.32 % | 0.07 % | ρ = 0.979 | 1.3e-4 |
+| n = 16, ν = 0.3, σy = 100 MPa | 240 → 480 | 0.24 % | 0.04 % | ρ = 0.974 | 3.3e-5 |
 | n = 12, ν = 0.3, σy = 200 MPa | 120 → 240 | 0.21 % | 0.04 % | ρ = 0.966 | 1.2e-4 |
 | n = 12, ν = 0.3, σy = 200 MPa | 240 → 480 | 0.09 % | 0.02 % | ρ = 0.942 | 2.7e-5 |
 | n = 12, ν = 0.4, σy = 100 MPa | 120 → 240 | 0.35 % | 0.07 % | ρ = 0.808 | 1.1e-4 |
@@ -267,8 +269,8 @@ below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--c
 | n = 12, ν = 0.49, σy = 200 MPa | 480 → 960 | 0.27 % | 0.01 % | ρ = 0.957 | 6.4e-6 |
 
 **From 480 T₁ on the criterion holds for every case** (for ν ≤ 0.4 already from 240 T₁, for
-ν = 0.3 from 120 T₁). The change is first order in the loading rate (it halves with each
-doubling). For ν = 0.49 the maximum sits at the knee where the pores close and the force rises
+ν = 0.3 from 120 T₁ at n = 12 and at n = 16). The change is first order in the loading rate
+(it halves with each doubling). For ν = 0.49 the maximum sits at the knee where the pores close and the force rises
 tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
 Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁).
 
