@@ -112,6 +112,9 @@ def main():
     parser.add_argument("--correct-from", type=int, default=None, metavar="M",
                         help="also correct the fast run by the rate change of mesh level M (module docstring)")
     args = parser.parse_args()
+    for name, level in (("--n", args.n), ("--correct-from", args.correct_from)):
+        if level is not None and level not in MESH_M:
+            parser.error(f"{name} must be one of the mesh levels {sorted(MESH_M)}, got {level}")
     periods = [float(p) for p in args.periods.split(",")]
     print(f"hydrostatic to ρ = 0.78, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1, {args.outputs} rows; "
           f"load average {os.getloadavg()}")
