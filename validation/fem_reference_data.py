@@ -15,12 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .cases import HYDROSTATIC_CASES, TRIAXIAL_CASE, TRIAXIAL_PATHS, Case
+from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, Case, case_by_name
 from .fem_data import quick_hydrostatic, quick_triaxial
 
 QUANTITIES = ("force_x", "area_x", "equivalent_radius")
-RATE_LEVEL = 12
-"""Mesh level of the slow runs that measure the loading-rate error (as in the committed dataset)."""
 
 
 def _write_columns(path, columns):
@@ -47,22 +45,21 @@ def convergence_columns(levels):
     return table
 
 
-def rate_columns(curve, name, runs_dir, rows):
+def slow_run_columns(curve, name, runs_dir, rows):
     """The slow run of case ``name`` at ``curve``'s level (``RATE_PERIODS``), run or read back here,
-    and the loading-rate error of ``curve``'s first ``rows`` rows against it (columns as in the
-    committed dataset)."""
-    from .study_fem_dataset import RATE_PERIODS, rate_error, slow_case
+    and the dataset's loading-rate columns (``study_fem_dataset.rate_columns``) of ``curve``'s
+    first ``rows`` rows against it."""
+    from .study_fem_dataset import RATE_PERIODS, rate_columns, slow_case
 
-    case = next(c for c in HYDROSTATIC_CASES if c.name == name)
-    slow = quick_hydrostatic(case, curve.n, Path(runs_dir) / f"{slow_case(name)}_n{curve.n}",
+    slow = quick_hydrostatic(case_by_name(name), curve.n, Path(runs_dir) / f"{slow_case(name)}_n{curve.n}",
                              loading_periods=RATE_PERIODS)
-    rho, force = curve.rho[:rows], curve.force[:rows]
-    return {f"force_x_n{curve.n}_P{RATE_PERIODS}": np.interp(rho, slow.rho[::-1], slow.force[::-1]),
-            "force_x_rate_error": rate_error(rho, force, slow.rho, slow.force)}
+    return rate_columns(curve.rho[:rows], curve.force[:rows], slow.rho, slow.force)
 
 
 def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
+    from .study_fem_dataset import RATE_LEVEL
+
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     index = []
@@ -76,7 +73,7 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
         if len(by_level) >= 3:
             table = convergence_columns(by_level)
             if RATE_LEVEL in by_level:
-                table.update(rate_columns(by_level[RATE_LEVEL], name, runs_dir, len(table["relative_position_x"])))
+                table.update(slow_run_columns(by_level[RATE_LEVEL], name, runs_dir, len(table["relative_position_x"])))
             _write_columns(out_dir / f"convergence_{name}.csv", table)
     n = mode.triaxial_level
     for path, rates in TRIAXIAL_PATHS.items():

@@ -68,6 +68,11 @@ def case_name(nu, sy):
     return f"hydrostatic_nu{nu:.2f}_sy{sy:g}"
 
 
+def slow_cases():
+    """Names of the slow runs of every hydrostatic case (:func:`slow_case`)."""
+    return {slow_case(case_name(nu, sy)) for nu, sy in HYDROSTATIC}
+
+
 def plan():
     """(case, level, arguments) of every run of the dataset."""
     runs = []
@@ -124,6 +129,18 @@ def richardson(f1, f2, f3, h=(1 / 12, 1 / 16, 1 / 24)):
     return extrapolated, p, abs(f3 - extrapolated) / abs(extrapolated)
 
 
+def at_positions(rho, positions, values):
+    """``values`` of a run whose walls sit at ``positions`` (ρ, falling with time), linearly
+    interpolated at ``rho``."""
+    return np.interp(rho, positions[::-1], values[::-1])
+
+
+def relative_change(force, reference):
+    """|F − F_ref|/F_ref; 0 where both are 0, inf where only F_ref is."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(reference > 0.0, np.abs(force - reference) / reference, np.where(force == 0.0, 0.0, np.inf))
+
+
 def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=RATE_SAFETY):
     """Loading-rate error of a force curve: ``safety`` × |F − F_slow|/F_slow, widened to a band.
 
@@ -145,10 +162,15 @@ def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=R
     safety : float
         Factor on the band, >= 1.
     """
-    slow = np.interp(rho, slow_rho[::-1], slow_force[::-1])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        change = np.where(slow > 0.0, np.abs(force - slow) / slow, np.where(force == 0.0, 0.0, np.inf))
+    change = relative_change(force, at_positions(rho, slow_rho, slow_force))
     return safety * maximum_filter1d(change, size=window, mode="nearest")
+
+
+def rate_columns(rho, force, slow_rho, slow_force):
+    """The loading-rate columns of ``convergence_<case>.csv`` at the rows ``rho``: the slow run's
+    force ``force_x_n12_P480`` and ``force_x_rate_error`` (:func:`rate_error`) of ``force``."""
+    return {f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}": at_positions(rho, slow_rho, slow_force),
+            "force_x_rate_error": rate_error(rho, force, slow_rho, slow_force)}
 
 
 def rows_every(history, stride=2):
@@ -175,7 +197,7 @@ def extract(runs):
         index.append({"case": case, "n": n, "command": command("RUNS", case, n, arguments).replace("RUNS/", "/work/runs/fem/"),
                       "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"]})
     finest = {}
-    slow = {slow_case(case_name(nu, sy)) for nu, sy in HYDROSTATIC}
+    slow = slow_cases()
     for entry in index:
         if entry["case"] not in slow and entry["n"] >= finest.get(entry["case"], {"n": 0})["n"]:
             finest[entry["case"]] = entry
@@ -386,7 +408,7 @@ def convergence_table(runs, nu, sy):
             table[f"{name}_n{n}"] = values
         fits = np.array([richardson(*f) if f[2] != 0 else (0.0, math.nan, math.nan) for f in zip(*levels)])
         table[f"{name}_extrapolated"], table[f"{name}_order"], table[f"{name}_error"] = fits.T
-    table.update(rate_columns(runs, case, histories, rho))
+    table.update(slow_run_columns(runs, case, histories, rho))
     rate = table.get("force_x_rate_error", np.full(rho.shape, np.nan))
     write_csv(DATA / f"convergence_{case}.csv", table)
     out = [f"\n{case}: Richardson from n = {LEVELS} (error = |f(n=24) − f*|/|f*|; F̃: force averaged over 11 rows; "
@@ -411,16 +433,14 @@ def convergence_table(runs, nu, sy):
     return out
 
 
-def rate_columns(runs, case, histories, rho):
-    """``force_x_n12_P480`` (the slow run at the rows ``rho``) and ``force_x_rate_error``
-    (:func:`rate_error` of the n = 12 level); {} while the slow run or that level is unfinished."""
+def slow_run_columns(runs, case, histories, rho):
+    """:func:`rate_columns` of the n = 12 level against the case's slow run in ``runs``; {} while
+    the slow run or that level is unfinished."""
     directory = Path(runs) / f"{slow_case(case)}_n{RATE_LEVEL}"
     if RATE_LEVEL not in histories or not finished(directory):
         return {}
     slow = io.read_history(directory)
-    slow_rho, slow_force = slow["relative_position_x"], slow["force_x"]
-    return {f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}": np.interp(rho, slow_rho[::-1], slow_force[::-1]),
-            "force_x_rate_error": rate_error(rho, histories[RATE_LEVEL]["force_x"], slow_rho, slow_force)}
+    return rate_columns(rho, histories[RATE_LEVEL]["force_x"], slow["relative_position_x"], slow["force_x"])
 
 
 def rate_summary(rho, table):
@@ -428,8 +448,7 @@ def rate_summary(rho, table):
     if "force_x_rate_error" not in table:
         return [f"  loading-rate error: the slow n = {RATE_LEVEL} run ({RATE_PERIODS} T₁) is not finished"]
     inside = (rho >= 0.78) & (rho <= 0.98)
-    slow = table[f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}"][inside]
-    change = np.abs(table[f"force_x_n{RATE_LEVEL}"][inside] - slow) / slow
+    change = relative_change(table[f"force_x_n{RATE_LEVEL}"][inside], table[f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}"][inside])
     band = table["force_x_rate_error"][inside]
     return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, 30 T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
             f"median {np.median(change):.2%}, max {change.max():.2%} at ρ = {rho[inside][np.argmax(change)]:.3f}, "
@@ -450,7 +469,7 @@ def two_level_table(runs, case, histories):
         table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
         with np.errstate(invalid="ignore", divide="ignore"):
             table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
-    table.update(rate_columns(runs, case, histories, rho))
+    table.update(slow_run_columns(runs, case, histories, rho))
     write_csv(DATA / f"convergence_{case}.csv", table)
     out.append(f"  ρ      F{coarse} [N]   F{fine} [N]   |ΔF|/F   A{fine} [mm²]  |ΔA|/A")
     for target in TABLE_RHO:
@@ -507,9 +526,10 @@ def area_revision_check(runs):
     out = ["\ncontact areas of the final row recomputed from the final checkpoint with the current surface.py "
            f"(last edited {_utc(edited)}):",
            "  run                                        started   max |ΔA|/A over the 6 area columns"]
+    slow = slow_cases()  # their areas are not in the dataset
     for case, n, _ in plan():
         directory = Path(runs) / f"{case}_n{n}"
-        if not finished(directory) or not (directory / "checkpoint.npz").exists():
+        if case in slow or not finished(directory) or not (directory / "checkpoint.npz").exists():
             continue
         scene, _ = Scene.from_run(directory)
         sim = scene.simulation()

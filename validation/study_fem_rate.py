@@ -29,7 +29,7 @@ import numpy as np
 from densecontact import io
 from fem_reference import Material, hydrostatic, octant_mesh
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
-from validation.study_fem_dataset import RATE_SAFETY, rate_error
+from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error
 
 RADIUS = 0.5e-3
 MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
@@ -50,6 +50,11 @@ def run_case(runs, n, nu, yield_stress, periods, damping, ramp, outputs=440):
     return history, time.perf_counter() - start
 
 
+def at_rows(history, rho):
+    """The wall force of ``history`` linearly interpolated at the positions ``rho``."""
+    return at_positions(rho, history["relative_position_x"], history["force_x"])
+
+
 def compare(slow, fast):
     """(max, median relative force change, ρ of the max, max shift in ρ, fraction of rows > 0.5 %).
 
@@ -60,19 +65,13 @@ def compare(slow, fast):
     rho = fast["relative_position_x"]
     inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
     # the ramp-up lasts a fixed 2 T1, so rows of different loading times sit at different ρ:
-    # compare at the fast run's ρ, the slow run interpolated (ρ falls with time, hence the flips)
-    slow_rho, slow_force = slow["relative_position_x"][::-1], slow["force_x"][::-1]
-    at_rho = np.interp(rho[inside], slow_rho, slow_force)
+    # compare at the fast run's ρ, the slow run interpolated
+    at_rho = at_rows(slow, rho[inside])
     change = np.abs(fast["force_x"][inside] - at_rho) / at_rho
     rising = np.maximum.accumulate(slow["force_x"])
     matched = np.interp(fast["force_x"][inside], rising, slow["relative_position_x"])
     shift = np.abs(matched - rho[inside])
     return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max(), np.mean(change > 0.005)
-
-
-def at_rows(history, rho, name="force_x"):
-    """``history[name]`` linearly interpolated at the positions ``rho`` (ρ falls with time)."""
-    return np.interp(rho, history["relative_position_x"][::-1], history[name][::-1])
 
 
 def correction_errors(fast, slow, coarse_fast, coarse_slow):
