@@ -186,6 +186,10 @@ class Scene:
             "volume_normalisation": (4.0 * math.pi * self.mesh.radius**3 / 3.0) / (8.0 * self.mesh.volume()),
         }
 
+    def record(self, frames=0):
+        """The ``parameters`` of ``run.json`` for a run with ``frames`` frames (as read back from JSON)."""
+        return json.loads(json.dumps({"scene": self.parameters(), "options": {"frames": frames}}))
+
     @classmethod
     def from_parameters(cls, parameters):
         """The scene of a :meth:`parameters` record (mesh rebuilt by :func:`octant_mesh`)."""
@@ -270,7 +274,7 @@ class _Run:
         self.sim = scene.simulation()
         self.surface = ContactSurface(scene.mesh.points, scene.mesh.cells, scene.mesh.radius)
         self.initial_volume = scene.mesh.volume()
-        record = {"scene": scene.parameters(), "options": {"frames": frames}}
+        record = scene.record(frames)
         # frames evenly spaced over the rows 0 … outputs, the first and the last included
         self.frame_rows = {round(j * scene.outputs / max(frames - 1, 1)) for j in range(frames)}
         if frames == 1:
@@ -290,7 +294,7 @@ class _Run:
 
     def _resume(self, record):
         saved = io.read_run_json(self.directory)["parameters"]
-        if saved != json.loads(json.dumps(record)):
+        if saved != record:
             raise ValueError(f"cannot resume {self.directory}: its run.json describes another scene or options")
         self.history = io.History(self.directory, COLUMNS, resume=True)
         if not self.checkpoint_path.exists():  # killed before the first checkpoint: start over

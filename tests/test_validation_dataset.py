@@ -1,5 +1,6 @@
 """The dataset script's estimators against closed forms: Richardson extrapolation and the
-loading-rate error band (``validation/study_fem_dataset.py``)."""
+loading-rate error band (``validation/study_fem_dataset.py``); and that a finished run is reused
+only for its own scene (``validation.fem_data.run_scene``)."""
 
 import math
 
@@ -53,3 +54,20 @@ def test_rate_error_is_zero_where_both_forces_vanish_and_infinite_where_only_the
     rho = np.array([1.0, 0.99, 0.98])
     band = rate_error(rho, np.array([0.0, 0.0, 1.0]), rho.copy(), np.array([0.0, 0.0, 0.0]), window=1)
     assert band[0] == 0.0 and band[1] == 0.0 and band[2] == np.inf
+
+
+def test_a_finished_run_of_another_scene_is_refused_not_read_back(tmp_path):
+    """run_scene reads a finished run back only if its run.json is this scene's (loading time included)."""
+    from fem_reference import Material, hydrostatic, octant_mesh
+    from validation.fem_data import run_scene
+
+    material, mesh = Material(E=10e9, nu=0.3, yield_stress=100e6), octant_mesh(radius=0.5e-3, n=2, m=1)
+    scene = hydrostatic(material, mesh, to=0.95, loading_periods=4.0, outputs=4)
+    history, _ = run_scene(scene, tmp_path)
+    again, _ = run_scene(scene, tmp_path)
+    assert np.array_equal(again["force_x"], history["force_x"])
+    slower = hydrostatic(material, mesh, to=0.95, loading_periods=8.0, outputs=4)
+    with pytest.raises(ValueError, match="holds a finished run of another scene"):
+        run_scene(slower, tmp_path)
+    with pytest.raises(ValueError, match="holds a finished run of another scene"):
+        run_scene(scene, tmp_path, frames=2)

@@ -153,10 +153,14 @@ def run_scene(scene, directory, frames=0):
     """Run ``scene`` into ``directory`` (read back if finished, resumed if interrupted).
 
     Returns ``(history, wall_time)``: the history dict and the run's wall time [s] from its
-    ``outcome.json`` (the time spent computing, summed over resumptions).
+    ``outcome.json`` (the time spent computing, summed over resumptions). A finished run of
+    another scene (say, another loading time) in ``directory`` is a ``ValueError``, not a result.
     """
     directory = Path(directory)
     if _finished(directory):
+        if io.read_run_json(directory)["parameters"] != scene.record(frames):
+            raise ValueError(f"directory={str(directory)!r} holds a finished run of another scene or options; "
+                             "remove it or choose another work directory")
         history = io.read_history(directory)
     else:
         resume = (directory / "history.csv").exists()
