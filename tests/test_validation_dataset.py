@@ -1,6 +1,7 @@
 """The dataset script's estimators against closed forms: Richardson extrapolation and the
-loading-rate error band (``validation/study_fem_dataset.py``); and that a finished run is reused
-only for its own scene (``validation.fem_data.run_scene``)."""
+loading-rate error band (``validation/study_fem_dataset.py``); the loading-rate comparison over
+three walls (``validation/study_fem_rate.py``); and that a finished run is reused only for its own
+scene (``validation.fem_data.run_scene``)."""
 
 import math
 
@@ -71,3 +72,18 @@ def test_a_finished_run_of_another_scene_is_refused_not_read_back(tmp_path):
         run_scene(slower, tmp_path)
     with pytest.raises(ValueError, match="holds a finished run of another scene"):
         run_scene(scene, tmp_path, frames=2)
+
+
+def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
+    """study_fem_rate.compare on a triaxial-shaped history: a wall out of contact in both runs
+    changes by 0, and the row's change is that of the wall that changes most."""
+    from validation.study_fem_rate import compare
+
+    rho = np.linspace(1.0, 0.6, 401)
+    slow = {"relative_position_x": rho, "force_x": 2.0 - rho, "force_y": 0.5 + 2.0 * (1.0 - rho),
+            "force_z": np.zeros_like(rho)}
+    fast = {**slow, "force_y": 1.01 * slow["force_y"]}
+    worst, median, _, shift, above = compare(slow, fast, axis="x", low=0.6)
+    assert worst == pytest.approx(0.01, rel=1e-12) and median == pytest.approx(0.01, rel=1e-12)
+    assert above == 1.0 and shift == 0.0
+    assert compare(slow, slow, axis="x", low=0.6)[0] == 0.0

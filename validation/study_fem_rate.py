@@ -1,10 +1,12 @@
 """Loading-rate study of fem_reference: do the wall forces change when the loading time is doubled?
 
-Runs the hydrostatic scene to ρ = 0.78 with loading times P·T₁ (T₁ the fundamental period) for
-each P of ``--periods`` and each case, then prints, for every consecutive pair (P, 2P), the largest
-and the median relative change of the wall force |F_P − F_2P| / F_2P over ρ ∈ [0.78, 0.98] (rows
-at the same wall positions), the largest KE/internal-energy ratio and the largest relative
-difference between the wall force and the symmetry-plane reaction (inertia plus damping) at P.
+Runs the hydrostatic scene (or, with ``--rates``, a triaxial path) to ρ = ``--to`` (0.78) with
+loading times P·T₁ (T₁ the fundamental period) for each P of ``--periods`` and each case, then
+prints, for every consecutive pair (P, 2P), the largest and the median relative change of the wall
+forces |F_P − F_2P| / F_2P over ρ ∈ [to, 0.98] (ρ of the fastest wall; rows at the same wall
+positions; the largest change of the three walls at each row), the largest KE/internal-energy
+ratio and the largest relative difference between the fastest wall's force and its symmetry-plane
+reaction (inertia plus damping) at P.
 The quasi-static criterion of the issue is a change below 0.5 %. Runs are kept in ``--runs`` and
 reused, so the study can be interrupted and rerun.
 
@@ -17,6 +19,7 @@ dataset's FEM uncertainty (``study_fem_dataset.RATE_SAFETY``).
 
     nice -n 15 python validation/study_fem_rate.py [--n 12 --cases 0.3:100e6,0.49:100e6 --periods 15,30,60]
     nice -n 15 python validation/study_fem_rate.py --n 16 --periods 30,480 --correct-from 12
+    nice -n 15 python validation/study_fem_rate.py --n 16 --cases 0.3:100e6 --rates 1,0,0 --to 0.6 --periods 480,960
 """
 
 import argparse
@@ -27,49 +30,61 @@ from pathlib import Path
 import numpy as np
 
 from densecontact import io
-from fem_reference import Material, hydrostatic, octant_mesh
+from fem_reference import Material, hydrostatic, octant_mesh, triaxial
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
-from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error
+from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error, relative_change
 
 RADIUS = 0.5e-3
 MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
 RANGE = (0.78, 0.98)
+HYDROSTATIC = (1.0, 1.0, 1.0)
+AXES = "xyz"
 
 
-def run_case(runs, n, nu, yield_stress, periods, damping, ramp, outputs=440):
+def run_case(runs, n, nu, yield_stress, periods, damping, ramp, outputs=440, rates=HYDROSTATIC, to=RANGE[0]):
     name = f"rate_n{n}_nu{nu:g}_sy{yield_stress / 1e6:g}_P{periods:g}_xi{damping:g}_ramp{ramp:g}"
+    if tuple(rates) != HYDROSTATIC:
+        name += "_rates" + "-".join(f"{r:g}" for r in rates)
+    if to != RANGE[0]:
+        name += f"_to{to:g}"
     directory = Path(runs) / (name if outputs == 440 else f"{name}_out{outputs}")
     outcome = directory / "outcome.json"
     if outcome.exists() and "finished" in outcome.read_text():
         return io.read_history(directory), None
     material = Material(E=10e9, nu=nu, yield_stress=yield_stress)
-    scene = hydrostatic(material, octant_mesh(radius=RADIUS, n=n, m=MESH_M[n]), to=0.78,
-                        loading_periods=periods, damping=damping, ramp_periods=ramp, outputs=outputs)
+    mesh = octant_mesh(radius=RADIUS, n=n, m=MESH_M[n])
+    options = dict(to=to, loading_periods=periods, damping=damping, ramp_periods=ramp, outputs=outputs)
+    if tuple(rates) == HYDROSTATIC:
+        scene = hydrostatic(material, mesh, **options)
+    else:
+        scene = triaxial(material, mesh, rates, **options)
     start = time.perf_counter()
     history = scene.run(out=directory, resume=(directory / "history.csv").exists(), progress=False)
     return history, time.perf_counter() - start
 
 
-def at_rows(history, rho):
-    """The wall force of ``history`` linearly interpolated at the positions ``rho``."""
-    return at_positions(rho, history["relative_position_x"], history["force_x"])
+def at_rows(history, rho, axis="x", wall="x"):
+    """The force on ``wall`` of ``history`` linearly interpolated at the positions ``rho`` of ``axis``."""
+    return at_positions(rho, history[f"relative_position_{axis}"], history[f"force_{wall}"])
 
 
-def compare(slow, fast):
+def compare(slow, fast, axis="x", low=RANGE[0]):
     """(max, median relative force change, ρ of the max, max shift in ρ, fraction of rows > 0.5 %).
 
-    Forces are compared at equal ρ (the slow run linearly interpolated, Δρ ≈ 0.0005 between
-    rows). The shift is the distance in ρ from each fast-run row to where the slow run has the
-    same force: where the force is steep (bulk branch) a tiny lag in position is a large change.
+    Forces are compared at equal ρ of the fastest wall ``axis`` over [``low``, 0.98] (the slow run
+    linearly interpolated, Δρ ≈ 0.0005 between rows), the largest change of the three walls at
+    each row (a wall out of contact in both runs changes by 0). The shift is the distance in ρ
+    from each fast-run row to where the slow run has the same force on ``axis``: where the force
+    is steep (bulk branch) a tiny lag in position is a large change.
     """
-    rho = fast["relative_position_x"]
-    inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
+    rho = fast[f"relative_position_{axis}"]
+    inside = (rho >= low) & (rho <= RANGE[1])
     # the ramp-up lasts a fixed 2 T1, so rows of different loading times sit at different ρ:
     # compare at the fast run's ρ, the slow run interpolated
-    at_rho = at_rows(slow, rho[inside])
-    change = np.abs(fast["force_x"][inside] - at_rho) / at_rho
-    rising = np.maximum.accumulate(slow["force_x"])
-    matched = np.interp(fast["force_x"][inside], rising, slow["relative_position_x"])
+    change = np.max([relative_change(fast[f"force_{wall}"][inside], at_rows(slow, rho[inside], axis, wall))
+                     for wall in AXES], axis=0)
+    rising = np.maximum.accumulate(slow[f"force_{axis}"])
+    matched = np.interp(fast[f"force_{axis}"][inside], rising, slow[f"relative_position_{axis}"])
     shift = np.abs(matched - rho[inside])
     return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max(), np.mean(change > 0.005)
 
@@ -102,6 +117,8 @@ def main():
     parser.add_argument("--n", type=int, default=12)
     parser.add_argument("--cases", default="0.3:100e6,0.49:100e6", help="nu:yield_stress,...")
     parser.add_argument("--periods", default="15,30,60")
+    parser.add_argument("--rates", default="1,1,1", help="relative wall rates x,y,z (1,1,1: hydrostatic)")
+    parser.add_argument("--to", type=float, default=RANGE[0], help="final ρ of the fastest wall (0.78)")
     parser.add_argument("--damping", type=float, default=DEFAULT_DAMPING)
     parser.add_argument("--ramp", type=float, default=DEFAULT_RAMP_PERIODS, help="ramp-up from rest [T1]")
     parser.add_argument("--outputs", type=int, default=440,
@@ -114,22 +131,33 @@ def main():
     for name, level in (("--n", args.n), ("--correct-from", args.correct_from)):
         if level is not None and level not in MESH_M:
             parser.error(f"{name} must be one of the mesh levels {sorted(MESH_M)}, got {level}")
+    rates = tuple(float(r) for r in args.rates.split(","))
+    if len(rates) != 3 or min(rates) < 0.0 or max(rates) <= 0.0:
+        parser.error(f"--rates must be three rates >= 0, at least one > 0, got {args.rates}")
+    if not 0.5 <= args.to < RANGE[1]:
+        parser.error(f"--to must be in [0.5, {RANGE[1]}), got {args.to}")
+    if args.correct_from is not None and rates != HYDROSTATIC:
+        parser.error("--correct-from compares hydrostatic runs only (--rates 1,1,1)")
+    axis = AXES[int(np.argmax(rates))]
     periods = [float(p) for p in args.periods.split(",")]
-    print(f"hydrostatic to ρ = 0.78, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1, {args.outputs} rows; "
+    scene = "hydrostatic" if rates == HYDROSTATIC else f"triaxial, rates {args.rates} (ρ of wall {axis})"
+    print(f"{scene} to ρ = {args.to}, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1, {args.outputs} rows; "
           f"load average {os.getloadavg()}")
     print("nu    σy[MPa]  P → 2P     max |ΔF|/F   median  > 0.5 %   at ρ    max Δρ   max KE/IE(P)  max |F−R|/F(P)  wall time(P)")
     for case in args.cases.split(","):
         nu, yield_stress = (float(v) for v in case.split(":"))
         histories = {}
         for p in periods:
-            histories[p] = run_case(args.runs, args.n, nu, yield_stress, p, args.damping, args.ramp, args.outputs)
+            histories[p] = run_case(args.runs, args.n, nu, yield_stress, p, args.damping, args.ramp, args.outputs,
+                                    rates, args.to)
         for fast, slow in zip(periods[:-1], periods[1:]):
             hf, elapsed = histories[fast]
-            worst, median, where, shift, above = compare(histories[slow][0], hf)
-            rho = hf["relative_position_x"]
-            inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
+            worst, median, where, shift, above = compare(histories[slow][0], hf, axis, args.to)
+            rho = hf[f"relative_position_{axis}"]
+            inside = (rho >= args.to) & (rho <= RANGE[1])
             ke = hf["kinetic_to_internal"][inside].max()
-            imbalance = (np.abs(hf["force_x"] - hf["reaction_x"])[inside] / hf["force_x"][inside]).max()
+            force = hf[f"force_{axis}"][inside]
+            imbalance = (np.abs(force - hf[f"reaction_{axis}"][inside]) / force).max()
             timing = "reused" if elapsed is None else f"{elapsed:.0f} s"
             print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  {above:6.0%}  "
                   f"{where:.3f}  {shift:.1e}  {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
