@@ -75,15 +75,17 @@ def test_a_finished_run_of_another_scene_is_refused_not_read_back(tmp_path):
 
 
 def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
-    """study_fem_rate.compare on a triaxial-shaped history: a wall out of contact in both runs
-    changes by 0, and the row's change is that of the wall that changes most."""
+    """study_fem_rate.compare on a triaxial-shaped history: the row's change is the largest change
+    of the three walls over the largest wall force; a barely touched wall's large relative change
+    counts at its own small size, and a wall out of contact in both runs not at all."""
     from validation.study_fem_rate import compare
 
     rho = np.linspace(1.0, 0.6, 401)
-    slow = {"relative_position_x": rho, "force_x": 2.0 - rho, "force_y": 0.5 + 2.0 * (1.0 - rho),
-            "force_z": np.zeros_like(rho)}
-    fast = {**slow, "force_y": 1.01 * slow["force_y"]}
+    slow = {"relative_position_x": rho, "force_x": 2.0 - rho, "force_y": 3.0 - rho,
+            "force_z": 1e-3 * (1.0 - rho)}
+    fast = {**slow, "force_y": 1.01 * slow["force_y"], "force_z": 1.5 * slow["force_z"]}
     worst, median, _, shift, above = compare(slow, fast, axis="x", low=0.6)
     assert worst == pytest.approx(0.01, rel=1e-12) and median == pytest.approx(0.01, rel=1e-12)
     assert above == 1.0 and shift == 0.0
+    assert compare(slow, {**slow, "force_z": 0.0 * rho}, axis="x", low=0.6)[0] == pytest.approx(0.4e-3 / 2.4)
     assert compare(slow, slow, axis="x", low=0.6)[0] == 0.0

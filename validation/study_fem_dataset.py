@@ -53,10 +53,11 @@ RATE_BAND_ROWS = 5
 the pore-closure knee and the first contacts sit within one row of each other at n = 12, 16, 24."""
 RATE_SAFETY = 2.0
 """Factor on the n = 12 band: the loading-rate change of a finer mesh is larger in places.
-At n = 16 (``python validation/study_fem_rate.py --n 16 --cases 0.3:100e6,0.49:100e6 --periods
-30,480 --correct-from 12``) the change from 30 to 480 T₁ leaves the undoubled n = 12 band at 22 %
-(ν = 0.3) and 13 % (ν = 0.49) of the rows, by up to 0.75 %, and twice the band at one row each
-(ν = 0.3: ρ = 0.961, a node entering contact, by 0.44 %; ν = 0.49: by 0.02 %)."""
+At n = 16 (``python validation/study_fem_rate.py --n 16 --cases NU:SY --periods 30,480
+--correct-from 12``, all eight cases; table in the data README) the change from 30 to 480 T₁
+leaves the undoubled n = 12 band at 12–24 % of the rows, by up to 0.75 %, and twice the band at
+one row in two cases (at most 0.44 %) and at 6 % of the rows of ν = 0.49, σy = 200 MPa (at most
+0.12 %)."""
 
 
 def slow_case(case):
@@ -235,8 +236,9 @@ mass-proportional damping ξ = 0.05 of the fundamental mode.
 **Every value is for the full particle** (the octant's force and contact area × 4, its volume and
 energies × 8), SI units. Each CSV holds every second history row: rows are evenly spaced in
 time, so after the ramp (ρ > 0.9924, the first ~15 rows) they are evenly spaced in the fastest
-wall's position, Δρ = 0.00103. Row 0 is the undeformed state. The same rows (same ρ to 1e-6) at
-every mesh level, so levels compare row by row.
+wall's position, Δρ = 0.00103. Row 0 is the undeformed state. The rows sit at nearly the same ρ
+at every mesh level (each is written at the time step nearest its time, and the levels' steps
+differ, so to within one step's wall travel), and levels are compared row by row.
 
 Conventions the comparison with the contact law needs:
 - ρ = `relative_position_x` = w_x/R_p0 and r̄ = `scaled_position_x` = w_x/R_eq, with
@@ -259,10 +261,10 @@ Conventions the comparison with the contact law needs:
 wall forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is doubled (ξ = 0.05, ramp
 2 T₁; the slower run linearly interpolated at the faster run's ρ); `--outputs 4400` repeats it with
 ten times finer history rows, which removes the interpolation error where F is steep. The rows
-below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--cases 0.49:100e6
---periods 15,30,60,120,240,480,960`, `--cases 0.4:100e6,0.3:200e6,0.4:200e6 --periods 120,240,480`,
-`--cases 0.45:100e6 --periods 240,480,960`, `--cases 0.45:200e6 --periods 240,480`, `--cases
-0.49:200e6 --periods 480,960`, and at n = 16 `--n 16 --cases 0.3:100e6 --periods 30,120,240,480`:
+below come from `--periods 15,30,60,120,240,480,960` (ν = 0.3, σy = 100 MPa), `--cases 0.49:100e6
+--periods 15,30,60,120,240,480,960`, `--cases 0.4:100e6,0.3:200e6,0.4:200e6 --periods
+120,240,480,960`, `--cases 0.45:100e6,0.45:200e6 --periods 240,480,960`, `--cases 0.49:200e6
+--periods 480,960`, and at n = 16 `--n 16 --cases 0.3:100e6 --periods 30,120,240,480`:
 
 | mesh, case | P → 2P [T₁] | max \|ΔF\|/F | median | where the max is | max KE/IE at P |
 |---|---|---|---|---|---|
@@ -271,17 +273,22 @@ below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--c
 | n = 12, ν = 0.3, σy = 100 MPa | 60 → 120 | 0.45 % (0.56 %) | 0.16 % | ρ = 0.965 | 5.4e-4 |
 | n = 12, ν = 0.3, σy = 100 MPa | 120 → 240 | 0.27 % | 0.07 % | ρ = 0.801 | 1.4e-4 |
 | n = 12, ν = 0.3, σy = 100 MPa | 240 → 480 | 0.21 % | 0.04 % | ρ = 0.965 | 3.2e-5 |
+| n = 12, ν = 0.3, σy = 100 MPa | 480 → 960 | 0.25 % | 0.02 % | ρ = 0.972 | 7.3e-6 |
 | n = 16, ν = 0.3, σy = 100 MPa | 120 → 240 | 0.32 % | 0.07 % | ρ = 0.979 | 1.3e-4 |
 | n = 16, ν = 0.3, σy = 100 MPa | 240 → 480 | 0.24 % | 0.04 % | ρ = 0.974 | 3.3e-5 |
 | n = 12, ν = 0.3, σy = 200 MPa | 120 → 240 | 0.21 % | 0.04 % | ρ = 0.966 | 1.2e-4 |
 | n = 12, ν = 0.3, σy = 200 MPa | 240 → 480 | 0.09 % | 0.02 % | ρ = 0.942 | 2.7e-5 |
+| n = 12, ν = 0.3, σy = 200 MPa | 480 → 960 | 0.18 % | 0.01 % | ρ = 0.963 | 5.3e-6 |
 | n = 12, ν = 0.4, σy = 100 MPa | 120 → 240 | 0.35 % | 0.07 % | ρ = 0.808 | 1.1e-4 |
 | n = 12, ν = 0.4, σy = 100 MPa | 240 → 480 | 0.19 % | 0.04 % | ρ = 0.802 | 3.0e-5 |
+| n = 12, ν = 0.4, σy = 100 MPa | 480 → 960 | 0.38 % | 0.02 % | ρ = 0.966 | 6.5e-6 |
 | n = 12, ν = 0.4, σy = 200 MPa | 120 → 240 | 0.18 % | 0.04 % | ρ = 0.971 | 9.7e-5 |
 | n = 12, ν = 0.4, σy = 200 MPa | 240 → 480 | 0.21 % | 0.02 % | ρ = 0.964 | 2.5e-5 |
+| n = 12, ν = 0.4, σy = 200 MPa | 480 → 960 | 0.16 % | 0.01 % | ρ = 0.967 | 5.1e-6 |
 | n = 12, ν = 0.45, σy = 100 MPa | 240 → 480 | 0.36 % | 0.04 % | ρ = 0.966 | 3.3e-5 |
 | n = 12, ν = 0.45, σy = 100 MPa | 480 → 960 | 0.33 % | 0.02 % | ρ = 0.969 | 7.7e-6 |
 | n = 12, ν = 0.45, σy = 200 MPa | 240 → 480 | 0.19 % | 0.02 % | ρ = 0.965 | 2.3e-5 |
+| n = 12, ν = 0.45, σy = 200 MPa | 480 → 960 | 0.24 % | 0.01 % | ρ = 0.971 | 5.4e-6 |
 | n = 12, ν = 0.49, σy = 100 MPa | 15 → 30 | 11.3 % | 1.12 % | ρ = 0.804 | 1.8e-2 |
 | n = 12, ν = 0.49, σy = 100 MPa | **30 → 60** | 3.85 % (4.04 %) | **0.38 %** | ρ = 0.804 | 4.0e-3 |
 | n = 12, ν = 0.49, σy = 100 MPa | 60 → 120 | 2.95 % (1.87 %) | 0.16 % | ρ = 0.805 | 9.7e-4 |
@@ -290,11 +297,23 @@ below come from `--periods 15,30,60,120,240,480` (ν = 0.3, σy = 100 MPa), `--c
 | n = 12, ν = 0.49, σy = 100 MPa | 480 → 960 | 0.24 % | 0.02 % | ρ = 0.805 | 1.4e-5 |
 | n = 12, ν = 0.49, σy = 200 MPa | 480 → 960 | 0.27 % | 0.01 % | ρ = 0.957 | 6.4e-6 |
 
-**From 480 T₁ on the criterion holds for every case** (for ν ≤ 0.4 already from 240 T₁, for
-ν = 0.3 from 120 T₁ at n = 12 and at n = 16). The change is first order in the loading rate
-(it halves with each doubling). For ν = 0.49 the maximum sits at the knee where the pores close and the force rises
+**From 480 T₁ on the criterion holds for every case**: doubling 480 to 960 T₁ changes the force
+by at most 0.16–0.38 % (median 0.01–0.02 %) in all eight (for ν ≤ 0.4 it held from 240 T₁, for
+ν = 0.3 from 120 T₁ at n = 12 and at n = 16). The median change is first order in the loading
+rate (it halves with each doubling); from 240 T₁ on the largest change mostly no longer falls:
+but for ν = 0.49, σy = 100 MPa (the knee) it sits at ρ ≈ 0.96–0.97, where a ring of nodes enters
+contact while the force is still small, a discrete event whose timing shifts a little with the rate. For ν = 0.49 the maximum sits at the knee where the pores close and the force rises
 tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
 Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁).
+
+**The triaxial paths change more.** `python validation/study_fem_rate.py --n 16 --cases 0.3:100e6
+--rates R --periods 30,480` (`--to 0.6` for the closed die; at each row the largest change of the
+three walls' forces over the largest wall force): from 30 to 480 T₁ the closed die (1:0:0) changes
+by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %), 1:0.5:0.5 by 0.69 % (1.35 %) and
+1:1:0.5 by 0.76 % (1.44 %), against 0.64 % (1.50 %) for the hydrostatic path at n = 16. The
+closed-die wall travels 0.40 R_p0 in the loading time, the hydrostatic walls 0.22 R_p0. The
+triaxial CSVs are loaded over 30 T₁ and carry this error; the validation's triaxial comparison
+has no FEM uncertainty.
 
 **The dataset uses 30 T₁ and does not meet the criterion**: the median change on doubling does
 (0.34 %, 0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of
@@ -313,17 +332,30 @@ convergence tables at the end of this file: its median is 0.30–0.61 %, its max
 `force_x_rate_error` to the Richardson error as the FEM's uncertainty.
 
 **A finer mesh changes more, and a correction does not transfer.** `python
-validation/study_fem_rate.py --n 16 --cases 0.3:100e6,0.49:100e6 --periods 30,480 --correct-from 12`
-repeats the 30 → 480 T₁ comparison at n = 16: on every history row (not every second, as in
-the CSVs) the largest change grows from 1.32 % (n = 12) to
-1.50 % for ν = 0.3 and from 4.80 % to 5.52 % for ν = 0.49, the median stays (0.62 → 0.64 %, 0.60 →
-0.61 %). Twice the n = 12 band covers the n = 16 change at all rows but one per case (ν = 0.3:
-ρ = 0.961, where a node enters contact, by 0.44 %; ν = 0.49: by 0.02 %); the undoubled band misses
-22 % and 13 % of the rows by up to 0.75 %. Correcting the n = 16 curve by the n = 12 change instead
-(F₁₆(30 T₁) + F₁₂(480 T₁) − F₁₂(30 T₁)) lowers its median difference from the n = 16 run over
-480 T₁ to 0.15 % and 0.25 %, but its maximum only to 1.25 % and 2.47 %: the knee and the first
-contacts sit at slightly different ρ on each mesh. So the rate difference is an uncertainty of the
-dataset, not a correction to it.
+validation/study_fem_rate.py --n 16 --cases NU:SY --periods 30,480 --correct-from 12` repeats the
+30 → 480 T₁ comparison at n = 16 for each case (and `--n 12 … --periods 30,480` at n = 12); the
+largest change is on every history row (not every second, as in the CSVs), the band columns on the
+CSV rows. The band is the n = 12 difference widened over ±2 rows (`rate_error`), undoubled and
+doubled; "corrected" is F₁₆(30 T₁) + F₁₂(480 T₁) − F₁₂(30 T₁) against F₁₆(480 T₁):
+
+| case (σy in MPa) | max change n = 12 | n = 16 (median) | n = 16 outside the band | outside 2 × the band | corrected: max (median) |
+|---|---|---|---|---|---|
+| ν 0.3, σy 100 | 1.32 % | 1.50 % (0.64 %) | 22 % of rows, ≤ 0.75 % | 1 row, 0.44 % (ρ = 0.961) | 1.25 % (0.15 %) |
+| ν 0.3, σy 200 | 0.89 % | 1.04 % (0.30 %) | 14 %, ≤ 0.23 % | none | 0.66 % (0.09 %) |
+| ν 0.4, σy 100 | 2.20 % | 2.28 % (0.60 %) | 18 %, ≤ 0.43 % | none | 1.29 % (0.14 %) |
+| ν 0.4, σy 200 | 0.90 % | 0.93 % (0.31 %) | 14 %, ≤ 0.26 % | none | 0.79 % (0.10 %) |
+| ν 0.45, σy 100 | 2.87 % | 2.97 % (0.60 %) | 24 %, ≤ 0.40 % | none | 1.28 % (0.12 %) |
+| ν 0.45, σy 200 | 1.38 % | 1.35 % (0.31 %) | 12 %, ≤ 0.40 % | none | 0.76 % (0.11 %) |
+| ν 0.49, σy 100 | 4.80 % | 5.53 % (0.61 %) | 13 %, ≤ 0.73 % | 1 row, 0.02 % | 2.47 % (0.25 %) |
+| ν 0.49, σy 200 | 2.96 % | 3.14 % (0.33 %) | 21 %, ≤ 0.43 % | 6 % of rows, ≤ 0.12 % | 2.49 % (0.15 %) |
+
+The n = 16 change is larger than the n = 12 one in seven of the eight cases and leaves the plain
+n = 12 band at 12–24 % of the rows; twice the band covers it but for one row in two cases (ν = 0.3,
+σy = 100 MPa at ρ = 0.961, where a node enters contact) and 6 % of the rows, by at most 0.12 %, for
+ν = 0.49, σy = 200 MPa. The correction lowers the median difference to 0.09–0.25 % but the maximum
+only to 0.66–2.49 % (for ν = 0.49, σy = 200 MPa not at all): the knee and the first contacts sit at
+slightly different ρ on each mesh. So the rate difference is an uncertainty of the dataset, not a
+correction to it.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
 15,30,60 --damping XI`) the largest change for ν = 0.3 / 0.49 is 1.41 % / 3.75 % at ξ = 0.01,

@@ -4,7 +4,8 @@ Runs the hydrostatic scene (or, with ``--rates``, a triaxial path) to ρ = ``--t
 loading times P·T₁ (T₁ the fundamental period) for each P of ``--periods`` and each case, then
 prints, for every consecutive pair (P, 2P), the largest and the median relative change of the wall
 forces |F_P − F_2P| / F_2P over ρ ∈ [to, 0.98] (ρ of the fastest wall; rows at the same wall
-positions; the largest change of the three walls at each row), the largest KE/internal-energy
+positions; the largest change of the three walls at each row over the largest wall force there),
+the largest KE/internal-energy
 ratio and the largest relative difference between the fastest wall's force and its symmetry-plane
 reaction (inertia plus damping) at P.
 The quasi-static criterion of the issue is a change below 0.5 %. Runs are kept in ``--runs`` and
@@ -32,7 +33,7 @@ import numpy as np
 from densecontact import io
 from fem_reference import Material, hydrostatic, octant_mesh, triaxial
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
-from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error, relative_change
+from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error
 
 RADIUS = 0.5e-3
 MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
@@ -72,17 +73,21 @@ def compare(slow, fast, axis="x", low=RANGE[0]):
     """(max, median relative force change, ρ of the max, max shift in ρ, fraction of rows > 0.5 %).
 
     Forces are compared at equal ρ of the fastest wall ``axis`` over [``low``, 0.98] (the slow run
-    linearly interpolated, Δρ ≈ 0.0005 between rows), the largest change of the three walls at
-    each row (a wall out of contact in both runs changes by 0). The shift is the distance in ρ
-    from each fast-run row to where the slow run has the same force on ``axis``: where the force
-    is steep (bulk branch) a tiny lag in position is a large change.
+    linearly interpolated, Δρ ≈ 0.0005 between rows): at each row the largest change of the three
+    walls' forces relative to the largest of the slow run's three (hydrostatic: |ΔF|/F; a lateral
+    wall that is barely touched has a tiny force whose own relative change says nothing). The
+    shift is the distance in ρ from each fast-run row to where the slow run has the same force on
+    ``axis``: where the force is steep (bulk branch) a tiny lag in position is a large change.
     """
     rho = fast[f"relative_position_{axis}"]
     inside = (rho >= low) & (rho <= RANGE[1])
     # the ramp-up lasts a fixed 2 T1, so rows of different loading times sit at different ρ:
     # compare at the fast run's ρ, the slow run interpolated
-    change = np.max([relative_change(fast[f"force_{wall}"][inside], at_rows(slow, rho[inside], axis, wall))
-                     for wall in AXES], axis=0)
+    slow_forces = np.array([at_rows(slow, rho[inside], axis, wall) for wall in AXES])
+    fast_forces = np.array([fast[f"force_{wall}"][inside] for wall in AXES])
+    difference, largest = np.max(np.abs(fast_forces - slow_forces), axis=0), np.max(slow_forces, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        change = np.where(largest > 0.0, difference / largest, np.where(difference == 0.0, 0.0, np.inf))
     rising = np.maximum.accumulate(slow[f"force_{axis}"])
     matched = np.interp(fast[f"force_{axis}"][inside], rising, slow[f"relative_position_{axis}"])
     shift = np.abs(matched - rho[inside])
