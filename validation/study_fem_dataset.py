@@ -302,7 +302,8 @@ by at most 0.16–0.38 % (median 0.01–0.02 %) in all eight (for ν ≤ 0.4 it 
 ν = 0.3 from 120 T₁ at n = 12 and at n = 16). The median change is first order in the loading
 rate (it halves with each doubling); from 240 T₁ on the largest change mostly no longer falls:
 but for ν = 0.49, σy = 100 MPa (the knee) it sits at ρ ≈ 0.96–0.97, where a ring of nodes enters
-contact while the force is still small, a discrete event whose timing shifts a little with the rate. For ν = 0.49 the maximum sits at the knee where the pores close and the force rises
+contact while the force is still small, a discrete event whose timing shifts a little with the rate.
+For ν = 0.49, σy = 100 MPa the maximum sits at the knee where the pores close and the force rises
 tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
 Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁).
 
