@@ -84,8 +84,9 @@ def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
     slow = {"relative_position_x": rho, "force_x": 2.0 - rho, "force_y": 3.0 - rho,
             "force_z": 1e-3 * (1.0 - rho)}
     fast = {**slow, "force_y": 1.01 * slow["force_y"], "force_z": 1.5 * slow["force_z"]}
-    worst, median, _, shift, above = compare(slow, fast, axis="x", low=0.6)
+    worst, median, _, shift, above, higher = compare(slow, fast, axis="x", low=0.6)
     assert worst == pytest.approx(0.01, rel=1e-12) and median == pytest.approx(0.01, rel=1e-12)
-    assert above == 1.0 and shift == 0.0
+    assert above == 1.0 and shift == 0.0 and higher == 0.0  # the x wall did not change
+    assert compare(slow, {**slow, "force_x": 1.001 * slow["force_x"]}, axis="x", low=0.6)[5] == 1.0
     assert compare(slow, {**slow, "force_z": 0.0 * rho}, axis="x", low=0.6)[0] == pytest.approx(0.4e-3 / 2.4)
     assert compare(slow, slow, axis="x", low=0.6)[0] == 0.0

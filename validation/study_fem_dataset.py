@@ -310,11 +310,20 @@ tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times the
 **The triaxial paths change more.** `python validation/study_fem_rate.py --n 16 --cases 0.3:100e6
 --rates R --periods 30,480` (`--to 0.6` for the closed die; at each row the largest change of the
 three walls' forces over the largest wall force): from 30 to 480 T₁ the closed die (1:0:0) changes
-by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %), 1:0.5:0.5 by 0.69 % (1.35 %) and
+by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial force higher at 99 %), 1:0.5:0.5 by 0.69 % (1.35 %) and
 1:1:0.5 by 0.76 % (1.44 %), against 0.64 % (1.50 %) for the hydrostatic path at n = 16. The
 closed-die wall travels 0.40 R_p0 in the loading time, the hydrostatic walls 0.22 R_p0. The
 triaxial CSVs are loaded over 30 T₁ and carry this error; the validation's triaxial comparison
 has no FEM uncertainty.
+
+**The rigid-plastic check changes most.** With E/σy = 1000 (`--n 16 --cases 0.3:10e6 --periods
+30,480`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
+ρ = 0.808, 94 % of the rows above 0.5 %). A loading time in units of T₁ fixes the wall speed
+relative to the elastic wave speed, so the inertial stresses, of order density × speed², scale
+with E, and relative to σy with E/σy: ten times those of the σy = 100 MPa cases. The committed
+`rigid_plastic_hydrostatic_nu0.30_sy10.csv` (30 T₁) therefore overstates the quasi-static force
+at 95 % of its rows (column `F_P > F_2P`), and with it the rigid-plastic offset of the
+validation's scaled-force collapse.
 
 **The dataset uses 30 T₁ and does not meet the criterion**: the median change on doubling does
 (0.34 %, 0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of

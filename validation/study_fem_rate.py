@@ -70,7 +70,8 @@ def at_rows(history, rho, axis="x", wall="x"):
 
 
 def compare(slow, fast, axis="x", low=RANGE[0]):
-    """(max, median relative force change, ρ of the max, max shift in ρ, fraction of rows > 0.5 %).
+    """(max, median relative force change, ρ of the max, max shift in ρ, fraction of rows > 0.5 %,
+    fraction of rows where the fast run's force on ``axis`` exceeds the slow run's).
 
     Forces are compared at equal ρ of the fastest wall ``axis`` over [``low``, 0.98] (the slow run
     linearly interpolated, Δρ ≈ 0.0005 between rows): at each row the largest change of the three
@@ -91,7 +92,9 @@ def compare(slow, fast, axis="x", low=RANGE[0]):
     rising = np.maximum.accumulate(slow[f"force_{axis}"])
     matched = np.interp(fast[f"force_{axis}"][inside], rising, slow[f"relative_position_{axis}"])
     shift = np.abs(matched - rho[inside])
-    return change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max(), np.mean(change > 0.005)
+    higher = np.mean(fast[f"force_{axis}"][inside] > slow_forces[AXES.index(axis)])
+    return (change.max(), np.median(change), rho[inside][np.argmax(change)], shift.max(), np.mean(change > 0.005),
+            higher)
 
 
 def correction_errors(fast, slow, coarse_fast, coarse_slow):
@@ -148,7 +151,8 @@ def main():
     scene = "hydrostatic" if rates == HYDROSTATIC else f"triaxial, rates {args.rates} (ρ of wall {axis})"
     print(f"{scene} to ρ = {args.to}, n = {args.n}, ξ = {args.damping}, ramp {args.ramp} T1, {args.outputs} rows; "
           f"load average {os.getloadavg()}")
-    print("nu    σy[MPa]  P → 2P     max |ΔF|/F   median  > 0.5 %   at ρ    max Δρ   max KE/IE(P)  max |F−R|/F(P)  wall time(P)")
+    print("nu    σy[MPa]  P → 2P     max |ΔF|/F   median  > 0.5 %   at ρ    max Δρ   F_P > F_2P  max KE/IE(P)  "
+          "max |F−R|/F(P)  wall time(P)")
     for case in args.cases.split(","):
         nu, yield_stress = (float(v) for v in case.split(":"))
         histories = {}
@@ -157,7 +161,7 @@ def main():
                                     rates, args.to)
         for fast, slow in zip(periods[:-1], periods[1:]):
             hf, elapsed = histories[fast]
-            worst, median, where, shift, above = compare(histories[slow][0], hf, axis, args.to)
+            worst, median, where, shift, above, higher = compare(histories[slow][0], hf, axis, args.to)
             rho = hf[f"relative_position_{axis}"]
             inside = (rho >= args.to) & (rho <= RANGE[1])
             ke = hf["kinetic_to_internal"][inside].max()
@@ -165,7 +169,7 @@ def main():
             imbalance = (np.abs(force - hf[f"reaction_{axis}"][inside]) / force).max()
             timing = "reused" if elapsed is None else f"{elapsed:.0f} s"
             print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  {above:6.0%}  "
-                  f"{where:.3f}  {shift:.1e}  {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
+                  f"{where:.3f}  {shift:.1e}  {higher:8.0%}    {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
         if args.correct_from is not None:
             first, last = periods[0], periods[-1]
             coarse = [run_case(args.runs, args.correct_from, nu, yield_stress, p, args.damping, args.ramp,
