@@ -312,8 +312,10 @@ tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times the
 three walls' forces over the largest wall force): from 30 to 480 T₁ the closed die (1:0:0) changes
 by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial force higher at 99 %), 1:0.5:0.5 by 0.69 % (1.35 %) and
 1:1:0.5 by 0.76 % (1.44 %), against 0.64 % (1.50 %) for the hydrostatic path at n = 16. The
-closed-die wall travels 0.40 R_p0 in the loading time, the hydrostatic walls 0.22 R_p0. The
-triaxial CSVs are loaded over 30 T₁ and carry this error; the validation's triaxial comparison
+closed-die wall travels 0.40 R_p0 in the loading time, the hydrostatic walls 0.22 R_p0. From 480
+to 960 T₁ (`--periods 30,480,960`) the closed die changes by a median 0.06 % and at most 0.55 %
+(at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %). The triaxial CSVs
+are loaded over 30 T₁ and carry this error; the validation's triaxial comparison
 has no FEM uncertainty.
 
 **The rigid-plastic check changes most.** With E/σy = 1000 (`--n 16 --cases 0.3:10e6 --periods
