@@ -314,7 +314,8 @@ by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial force hi
 1:1:0.5 by 0.76 % (1.44 %), against 0.64 % (1.50 %) for the hydrostatic path at n = 16. The
 closed-die wall travels 0.40 R_p0 in the loading time, the hydrostatic walls 0.22 R_p0. From 480
 to 960 T₁ (`--periods 30,480,960`) the closed die changes by a median 0.06 % and at most 0.55 %
-(at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %). The triaxial CSVs
+(at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %), 1:0.5:0.5 by 0.02 %
+(0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). The triaxial CSVs
 are loaded over 30 T₁ and carry this error; the validation's triaxial comparison
 has no FEM uncertainty.
 
