@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from densecontact import DivergenceError
-from fem_reference import Material, Simulation, Solid, WallSchedule, octant_mesh
+from fem_reference import Material, Simulation, WallSchedule, octant_mesh
 
 R = 0.5e-3
 ELASTIC = Material(E=10e9, nu=0.3)

@@ -154,7 +154,7 @@ def stabilisation_vectors(X, B, stabilisation):
 
 def element_force(X, u, material, state, stabilisation="gamma"):
     """Nodal internal forces (8, 3), (elastic, hourglass) energies and the new material state."""
-    mu, kappa, nu = material.shear_modulus, material.bulk_modulus, material.nu
+    mu, kappa = material.shear_modulus, material.bulk_modulus
     B, V = mean_gradient(X)
     F = np.eye(3) + u.T @ B
     tau, new_state = box91_step(F, state, mu, kappa, material.kernel_yield_stress, material.volumetric)

@@ -168,8 +168,8 @@ def test_damping_fix_applies_dem_minis_cundall_rule(plugin, tmp_path):
     f1 = forces(x1)
     v1 = half + 0.5 * dt * damp(f1, half + 0.5 * dt * f1 / mass) / mass
     dcl.write_law_file(tmp_path / "law.dclaw", law)
-    text = (f"units si\natom_style sphere\natom_modify map array\nboundary f f f\n"
-            f"region box block -1e-3 1e-3 -1e-3 1e-3 -1e-3 1e-3\ncreate_box 1 box\n"
+    text = ("units si\natom_style sphere\natom_modify map array\nboundary f f f\n"
+            "region box block -1e-3 1e-3 -1e-3 1e-3 -1e-3 1e-3\ncreate_box 1 box\n"
             + "".join(f"create_atoms 1 single {p[0]!r} {p[1]!r} {p[2]!r}\n" for p in x.tolist())
             + f"set type 1 diameter {2 * RADIUS!r}\nset type 1 density 1000\n"
             + "".join(f"set atom {k + 1} vx {u[0]!r} vy {u[1]!r} vz {u[2]!r}\n" for k, u in enumerate(v.tolist()))
