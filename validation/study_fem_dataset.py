@@ -323,7 +323,8 @@ has no FEM uncertainty.
 30,480`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
 ρ = 0.808, 94 % of the rows above 0.5 %). A loading time in units of T₁ fixes the wall speed
 relative to the elastic wave speed, so the inertial stresses, of order density × speed², scale
-with E, and relative to σy with E/σy: ten times those of the σy = 100 MPa cases. The committed
+with E, and relative to σy with E/σy: ten times those of the σy = 100 MPa cases. From 480 to
+960 T₁ (`--periods 30,480,960`) it changes by a median 0.15 % and at most 0.41 %. The committed
 `rigid_plastic_hydrostatic_nu0.30_sy10.csv` (30 T₁) therefore overstates the quasi-static force
 at 95 % of its rows (column `F_P > F_2P`), and with it the rigid-plastic offset of the
 validation's scaled-force collapse.
