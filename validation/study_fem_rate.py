@@ -25,14 +25,13 @@ dataset's FEM uncertainty (``study_fem_dataset.RATE_SAFETY``).
 
 import argparse
 import os
-import time
 from pathlib import Path
 
 import numpy as np
 
-from densecontact import io
 from fem_reference import Material, hydrostatic, octant_mesh, triaxial
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
+from validation.fem_data import run_scene
 from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error
 
 RADIUS = 0.5e-3
@@ -43,15 +42,13 @@ AXES = "xyz"
 
 
 def run_case(runs, n, nu, yield_stress, periods, damping, ramp, outputs=440, rates=HYDROSTATIC, to=RANGE[0]):
+    """(history, wall time [s]) of one run in ``runs``, run, resumed or read back (:func:`run_scene`)."""
     name = f"rate_n{n}_nu{nu:g}_sy{yield_stress / 1e6:g}_P{periods:g}_xi{damping:g}_ramp{ramp:g}"
     if tuple(rates) != HYDROSTATIC:
         name += "_rates" + "-".join(f"{r:g}" for r in rates)
     if to != RANGE[0]:
         name += f"_to{to:g}"
     directory = Path(runs) / (name if outputs == 440 else f"{name}_out{outputs}")
-    outcome = directory / "outcome.json"
-    if outcome.exists() and "finished" in outcome.read_text():
-        return io.read_history(directory), None
     material = Material(E=10e9, nu=nu, yield_stress=yield_stress)
     mesh = octant_mesh(radius=RADIUS, n=n, m=MESH_M[n])
     options = dict(to=to, loading_periods=periods, damping=damping, ramp_periods=ramp, outputs=outputs)
@@ -59,9 +56,7 @@ def run_case(runs, n, nu, yield_stress, periods, damping, ramp, outputs=440, rat
         scene = hydrostatic(material, mesh, **options)
     else:
         scene = triaxial(material, mesh, rates, **options)
-    start = time.perf_counter()
-    history = scene.run(out=directory, resume=(directory / "history.csv").exists(), progress=False)
-    return history, time.perf_counter() - start
+    return run_scene(scene, directory)
 
 
 def at_rows(history, rho, axis="x", wall="x"):
@@ -160,16 +155,15 @@ def main():
             histories[p] = run_case(args.runs, args.n, nu, yield_stress, p, args.damping, args.ramp, args.outputs,
                                     rates, args.to)
         for fast, slow in zip(periods[:-1], periods[1:]):
-            hf, elapsed = histories[fast]
+            hf, wall = histories[fast]
             worst, median, where, shift, above, higher = compare(histories[slow][0], hf, axis, args.to)
             rho = hf[f"relative_position_{axis}"]
             inside = (rho >= args.to) & (rho <= RANGE[1])
             ke = hf["kinetic_to_internal"][inside].max()
             force = hf[f"force_{axis}"][inside]
             imbalance = (np.abs(force - hf[f"reaction_{axis}"][inside]) / force).max()
-            timing = "reused" if elapsed is None else f"{elapsed:.0f} s"
             print(f"{nu:<5g} {yield_stress / 1e6:<8g} {fast:>3g} → {slow:<4g}  {worst:10.2%}  {median:8.2%}  {above:6.0%}  "
-                  f"{where:.3f}  {shift:.1e}  {higher:8.0%}    {ke:.2e}      {imbalance:.2%}          {timing}", flush=True)
+                  f"{where:.3f}  {shift:.1e}  {higher:8.0%}    {ke:.2e}      {imbalance:.2%}          {wall:.0f} s", flush=True)
         if args.correct_from is not None:
             first, last = periods[0], periods[-1]
             coarse = [run_case(args.runs, args.correct_from, nu, yield_stress, p, args.damping, args.ramp,
