@@ -300,31 +300,30 @@ below come from `--periods 15,30,60,120,240,480,960` (ν = 0.3, σy = 100 MPa), 
 **From 480 T₁ on the criterion holds for every case**: doubling 480 to 960 T₁ changes the force
 by at most 0.16–0.38 % (median 0.01–0.02 %) in all eight (for ν ≤ 0.4 it held from 240 T₁, for
 ν = 0.3 from 120 T₁ at n = 12 and at n = 16). The median change is first order in the loading
-rate (it halves with each doubling); from 240 T₁ on the largest change mostly no longer falls:
-but for ν = 0.49, σy = 100 MPa (the knee) it sits at ρ ≈ 0.96–0.97, where a ring of nodes enters
-contact while the force is still small, a discrete event whose timing shifts a little with the rate.
-For ν = 0.49, σy = 100 MPa the maximum sits at the knee where the pores close and the force rises
-tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
-Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁).
+rate (it halves with each doubling); from 240 T₁ on the largest change mostly no longer falls. For
+ν = 0.49, σy = 100 MPa it sits at the knee where the pores close and the force rises tenfold
+within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
+Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁). In the other cases it sits at
+ρ ≈ 0.96–0.97, where a ring of nodes enters contact while the force is still small, a discrete
+event whose timing shifts a little with the rate.
 
 **The triaxial paths change more.** `python validation/study_fem_rate.py --n 16 --cases 0.3:100e6
---rates R --periods 30,480` (`--to 0.6` for the closed die; at each row the largest change of the
-three walls' forces over the largest wall force): from 30 to 480 T₁ the closed die (1:0:0) changes
-by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial force higher at 99 %), 1:0.5:0.5 by 0.69 % (1.35 %) and
-1:1:0.5 by 0.76 % (1.44 %), against 0.64 % (1.50 %) for the hydrostatic path at n = 16. The
-closed-die wall travels 0.40 R_p0 in the loading time, the hydrostatic walls 0.22 R_p0. From 480
-to 960 T₁ (`--periods 30,480,960`) the closed die changes by a median 0.06 % and at most 0.55 %
-(at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %), 1:0.5:0.5 by 0.02 %
-(0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). The triaxial CSVs
-are loaded over 30 T₁ and carry this error; the validation's triaxial comparison
-has no FEM uncertainty.
+--rates R --periods 30,480,960` (`--to 0.6` for the closed die; at each row the largest change of
+the three walls' forces over the largest wall force): from 30 to 480 T₁ the closed die (1:0:0)
+changes by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial force higher at
+99 %), 1:0.5:0.5 by 0.69 % (1.35 %) and 1:1:0.5 by 0.76 % (1.44 %), against 0.64 % (1.50 %) for
+the hydrostatic path at n = 16. The closed-die wall travels 0.40 R_p0 in the loading time, the
+hydrostatic walls 0.22 R_p0. From 480 to 960 T₁ the closed die changes by a median 0.06 % and at
+most 0.55 % (at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %),
+1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). The triaxial CSVs are loaded over
+30 T₁ and carry the larger error; the validation's triaxial comparison has no FEM uncertainty.
 
 **The rigid-plastic check changes most.** With E/σy = 1000 (`--n 16 --cases 0.3:10e6 --periods
-30,480`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
+30,480,960`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
 ρ = 0.808, 94 % of the rows above 0.5 %). A loading time in units of T₁ fixes the wall speed
 relative to the elastic wave speed, so the inertial stresses, of order density × speed², scale
 with E, and relative to σy with E/σy: ten times those of the σy = 100 MPa cases. From 480 to
-960 T₁ (`--periods 30,480,960`) it changes by a median 0.15 % and at most 0.41 %. The committed
+960 T₁ it changes by a median 0.15 % and at most 0.41 %. The committed
 `rigid_plastic_hydrostatic_nu0.30_sy10.csv` (30 T₁) therefore overstates the quasi-static force
 at 95 % of its rows (column `F_P > F_2P`), and with it the rigid-plastic offset of the
 validation's scaled-force collapse.
