@@ -138,8 +138,13 @@ def at_positions(rho, positions, values):
 
 def relative_change(force, reference):
     """|F − F_ref|/F_ref; 0 where both are 0, inf where only F_ref is."""
+    return change_over(np.abs(force - reference), reference)
+
+
+def change_over(change, scale):
+    """change / scale for a scale >= 0: 0 where both are 0, inf where only the scale is."""
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(reference > 0.0, np.abs(force - reference) / reference, np.where(force == 0.0, 0.0, np.inf))
+        return np.where(scale > 0.0, change / scale, np.where(change == 0.0, 0.0, np.inf))
 
 
 def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=RATE_SAFETY):

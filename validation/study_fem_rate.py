@@ -5,9 +5,8 @@ loading times P·T₁ (T₁ the fundamental period) for each P of ``--periods`` 
 prints, for every consecutive pair (P, 2P), the largest and the median relative change of the wall
 forces |F_P − F_2P| / F_2P over ρ ∈ [to, 0.98] (ρ of the fastest wall; rows at the same wall
 positions; the largest change of the three walls at each row over the largest wall force there),
-the largest KE/internal-energy
-ratio and the largest relative difference between the fastest wall's force and its symmetry-plane
-reaction (inertia plus damping) at P.
+the largest KE/internal-energy ratio and the largest relative difference between the fastest
+wall's force and its symmetry-plane reaction (inertia plus damping) at P.
 The quasi-static criterion of the issue is a change below 0.5 %. Runs are kept in ``--runs`` and
 reused, so the study can be interrupted and rerun.
 
@@ -32,7 +31,7 @@ import numpy as np
 from fem_reference import Material, hydrostatic, octant_mesh, triaxial
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
 from validation.fem_data import run_scene
-from validation.study_fem_dataset import RATE_SAFETY, at_positions, rate_error
+from validation.study_fem_dataset import RATE_SAFETY, at_positions, change_over, rate_error
 
 RADIUS = 0.5e-3
 MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
@@ -81,9 +80,7 @@ def compare(slow, fast, axis="x", low=RANGE[0]):
     # compare at the fast run's ρ, the slow run interpolated
     slow_forces = np.array([at_rows(slow, rho[inside], axis, wall) for wall in AXES])
     fast_forces = np.array([fast[f"force_{wall}"][inside] for wall in AXES])
-    difference, largest = np.max(np.abs(fast_forces - slow_forces), axis=0), np.max(slow_forces, axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        change = np.where(largest > 0.0, difference / largest, np.where(difference == 0.0, 0.0, np.inf))
+    change = change_over(np.max(np.abs(fast_forces - slow_forces), axis=0), np.max(slow_forces, axis=0))
     rising = np.maximum.accumulate(slow[f"force_{axis}"])
     matched = np.interp(fast[f"force_{axis}"][inside], rising, slow[f"relative_position_{axis}"])
     shift = np.abs(matched - rho[inside])
