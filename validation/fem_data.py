@@ -173,22 +173,23 @@ def quick_hydrostatic(case, n, directory, frames=0, outputs=220, to=0.78, loadin
     """Run (or read back) the hydrostatic octant of ``case`` at mesh level ``n`` into ``directory``
     (over ``loading_periods`` T₁; default: the scene's 30)."""
     from fem_reference import Material, hydrostatic, octant_mesh
-    from fem_reference.scenes import DEFAULT_LOADING_PERIODS
 
     material = Material(E=case.E, nu=case.nu, yield_stress=case.yield_stress)
     mesh = octant_mesh(radius=case.radius, n=n, m=mesh_shell_divisions(n))
-    periods = DEFAULT_LOADING_PERIODS if loading_periods is None else loading_periods
-    scene = hydrostatic(material, mesh, to=to, outputs=outputs, loading_periods=periods)
+    options = {} if loading_periods is None else {"loading_periods": loading_periods}
+    scene = hydrostatic(material, mesh, to=to, outputs=outputs, **options)
     started = time.perf_counter()
     history, wall = run_scene(scene, directory, frames=frames)
     elapsed = time.perf_counter() - started
     return FemCurve.from_history(history, f"quick run n={n}", n, wall if wall > 0 else elapsed)
 
 
-def quick_triaxial(case, rates, n, directory, to, outputs=220):
-    """Run (or read back) a triaxial octant (wall ``rates``) of ``case`` at level ``n``; the history."""
+def quick_triaxial(case, rates, n, directory, to, outputs=220, loading_periods=None):
+    """Run (or read back) a triaxial octant (wall ``rates``) of ``case`` at level ``n``; the history
+    (over ``loading_periods`` T₁; default: the scene's 30)."""
     from fem_reference import Material, octant_mesh, triaxial
 
     material = Material(E=case.E, nu=case.nu, yield_stress=case.yield_stress)
     mesh = octant_mesh(radius=case.radius, n=n, m=mesh_shell_divisions(n))
-    return run_scene(triaxial(material, mesh, rates, to=to, outputs=outputs), directory)[0]
+    options = {} if loading_periods is None else {"loading_periods": loading_periods}
+    return run_scene(triaxial(material, mesh, rates, to=to, outputs=outputs, **options), directory)[0]

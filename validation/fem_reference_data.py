@@ -4,9 +4,10 @@ From the hydrostatic runs at three mesh levels it writes, into its own directory
 ``validation/study_fem_dataset.py`` writes into ``validation/data/fem/``: ``<case>.csv`` (the
 finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error at
 every row, by that script's :func:`richardson`, and the loading-rate error of the n = 12 level
-against a slow run over 480 T₁ made here, by its :func:`rate_error`), the triaxial paths and the rigid-plastic
-hydrostatic check, and ``index.csv`` (case, level, file, wall time). The comparison stages then
-read this directory exactly as they read the committed one.
+against a slow run over ``RATE_PERIODS`` T₁ made here, by its :func:`rate_error`), the triaxial
+paths and the rigid-plastic hydrostatic check, all over the mode's loading time (the dataset's
+``LOADING_PERIODS`` in ``--full``), and ``index.csv`` (case, level, file, wall time). The
+comparison stages then read this directory exactly as they read the committed one.
 """
 
 import csv
@@ -79,11 +80,12 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     for path, rates in TRIAXIAL_PATHS.items():
         stem = f"triaxial_{path}_nu0.30_sy100"
         history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(runs_dir) / f"{stem}_n{n}",
-                                 0.6 if path == "closed_die" else 0.78)
+                                 0.6 if path == "closed_die" else 0.78, loading_periods=mode.loading_periods)
         _write_columns(out_dir / f"{stem}.csv", history)
         index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
         log(f"  triaxial {path} n={n} done")
-    rigid = quick_hydrostatic(Case(0.3, 10e6), n, Path(runs_dir) / f"rigid_plastic_n{n}")
+    rigid = quick_hydrostatic(Case(0.3, 10e6), n, Path(runs_dir) / f"rigid_plastic_n{n}",
+                              loading_periods=mode.loading_periods)
     stem = "rigid_plastic_hydrostatic_nu0.30_sy10"
     _write_columns(out_dir / f"{stem}.csv", rigid.history)
     index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": rigid.wall_time})

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS
 from .fem_data import DATA_DIR, dataset_curve
+from .study_fem_dataset import LOADING_PERIODS
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -42,11 +43,13 @@ class Mode:
     triaxial_level: int
     dem: str
     use_dataset: bool
+    loading_periods: float = None
+    """Loading time of the FEM runs [T₁] (None: the scene's default, 30)."""
 
 
 MODES = {
     "quick": Mode("quick", (6,), 8, 6, "quick", True),
-    "full": Mode("full", (12, 16, 24), 24, 16, "full", False),
+    "full": Mode("full", (12, 16, 24), 24, 16, "full", False, LOADING_PERIODS),
 }
 
 
@@ -73,7 +76,8 @@ def fem_runs(mode, work_dir, log=print):
     curves = {}
     for case in HYDROSTATIC_CASES:
         for n in mode.hydrostatic_levels:
-            curve = quick_hydrostatic(case, n, work_dir / "fem" / f"{case.name}_n{n}")
+            curve = quick_hydrostatic(case, n, work_dir / "fem" / f"{case.name}_n{n}",
+                                      loading_periods=mode.loading_periods)
             curves.setdefault(case.name, []).append(curve)
             log(f"  {case.name} n={n}: {curve.wall_time:.1f} s, F(ρ=0.78) = {curve.force[-1]:.1f} N")
     frames_case = HYDROSTATIC_CASES[0]

@@ -3,8 +3,9 @@
 Cases (E = 10 GPa, R_p0 = 0.5 mm): the paper's eight hydrostatic cases ν ∈ {0.3, 0.4, 0.45, 0.49}
 × σy ∈ {100, 200} MPa to ρ = 0.78 at n = 12, 16 and 24 (m = round(2n/3)); triaxial paths (closed
 die 1:0:0, 1:0.5:0.5, 1:1:0.5) for ν = 0.3, σy = 100 MPa; a rigid-plastic check with E/σy = 1000
-(σy = 10 MPa), hydrostatic and between two plates; and, per hydrostatic case, a slow run at n = 12
-over 480 T₁ instead of 30 T₁ that measures the dataset's loading-rate error.
+(σy = 10 MPa), hydrostatic and between two plates. Every run is loaded over ``LOADING_PERIODS``
+= 480 T₁; per hydrostatic case a slow run at n = 12 over ``RATE_PERIODS`` = 960 T₁ measures the
+dataset's remaining loading-rate error.
 
 ``commands`` prints one ``python -m fem_reference …`` line per run (run them with ``nice -n 15``;
 each is resumable with ``--resume DIR``). ``extract`` reads the finished runs and
@@ -13,13 +14,13 @@ each is resumable with ``--resume DIR``). ``extract`` reads the finished runs an
   the Richardson value f* and the observed order p solved from the three levels (refinement ratios
   4/3 and 3/2 differ, so p is the root of (h1^p − h2^p)/(h2^p − h3^p) = (f2 − f1)/(f3 − f2)), and
   the error estimate |f3 − f*|/|f*| of the finest level, and the loading-rate error
-  (:func:`rate_error`: n = 12 over 30 T₁ against n = 12 over 480 T₁);
+  (:func:`rate_error`: n = 12 over 480 T₁ against n = 12 over 960 T₁);
 - writes ``validation/data/fem/``: one CSV per case at the finest level available (every second
   history row, Δρ = 0.001), ``convergence_<case>.csv`` (the levels, f*, p and error at every ρ),
   and ``index.csv`` (file, case, level, command, wall time, steps).
 
-    python validation/study_fem_dataset.py commands [--runs /work/runs/fem]
-    python validation/study_fem_dataset.py extract  [--runs /work/runs/fem]
+    python validation/study_fem_dataset.py commands [--runs /work/runs/fem480]
+    python validation/study_fem_dataset.py extract  [--runs /work/runs/fem480]
 """
 
 import argparse
@@ -27,6 +28,7 @@ import csv
 import json
 import math
 import os
+import subprocess
 import time
 from pathlib import Path
 
@@ -35,6 +37,7 @@ from scipy.ndimage import maximum_filter1d
 from scipy.optimize import brentq
 
 from densecontact import io
+from validation.fem_data import read_csv_columns
 
 DATA = Path(__file__).resolve().parent / "data" / "fem"
 LEVELS = (12, 16, 24)
@@ -43,10 +46,15 @@ TRIAXIAL = {"closed_die": "1,0,0", "1-0.5-0.5": "1,0.5,0.5", "1-1-0.5": "1,1,0.5
 QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
 PLATES = "rigid_plastic_plates_nu0.30_sy10"
 SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
+RUNS = "/work/runs/fem480"
+"""Where the runs are (``--runs``), as written into ``index.csv``."""
 TABLE_RHO = (0.98, 0.95, 0.90, 0.85, 0.82, 0.81, 0.80, 0.79, 0.78)
-RATE_PERIODS = 480
-"""Loading time [T₁] of the slow n = 12 run of each hydrostatic case, 16 × the dataset's 30 T₁;
-doubling it changes the wall force by less than 0.5 % (``validation/study_fem_rate.py``)."""
+LOADING_PERIODS = 480
+"""Loading time [T₁] of every run of the dataset: from 480 T₁ on, doubling it changes the wall
+force by less than 0.5 % for every hydrostatic case at n = 12 (``validation/study_fem_rate.py``,
+table in the data README)."""
+RATE_PERIODS = 2 * LOADING_PERIODS
+"""Loading time [T₁] of the slow n = 12 run of each hydrostatic case, which measures the rate error."""
 RATE_LEVEL = 12
 RATE_BAND_ROWS = 5
 """Rows (Δρ ≈ 0.001 apart) of the running maximum that widens the loading-rate error to a band:
@@ -79,15 +87,18 @@ def plan():
     runs = []
     for nu, sy in HYDROSTATIC:
         for n in LEVELS:
-            runs.append((case_name(nu, sy), n, f"hydrostatic --nu {nu} --yield-stress {sy}e6 --n {n} --to 0.78"))
+            runs.append((case_name(nu, sy), n, f"hydrostatic --nu {nu} --yield-stress {sy}e6 --n {n} --to 0.78 "
+                         f"--loading-periods {LOADING_PERIODS}"))
     for name, rates in TRIAXIAL.items():
         to = 0.6 if name == "closed_die" else 0.78
         runs.append((f"triaxial_{name}_nu0.30_sy100", 16,
-                     f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 --to {to}"))
+                     f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 --to {to} "
+                     f"--loading-periods {LOADING_PERIODS}"))
     runs.append(("rigid_plastic_hydrostatic_nu0.30_sy10", 16,
-                 "hydrostatic --nu 0.3 --yield-stress 10e6 --n 16 --to 0.78"))
+                 f"hydrostatic --nu 0.3 --yield-stress 10e6 --n 16 --to 0.78 --loading-periods {LOADING_PERIODS}"))
     runs.append((PLATES, 24,  # n = 24: the contact patch is small at first
-                 "triaxial --rates 0,0,1 --start 2,2,1 --nu 0.3 --yield-stress 10e6 --n 24 --to 0.9"))
+                 f"triaxial --rates 0,0,1 --start 2,2,1 --nu 0.3 --yield-stress 10e6 --n 24 --to 0.9 "
+                 f"--loading-periods {LOADING_PERIODS}"))
     for nu, sy in HYDROSTATIC:
         runs.append((slow_case(case_name(nu, sy)), RATE_LEVEL,
                      f"hydrostatic --nu {nu} --yield-stress {sy}e6 --n {RATE_LEVEL} --to 0.78 "
@@ -97,6 +108,15 @@ def plan():
 
 def command(runs, case, n, arguments):
     return f"nice -n 15 python -m fem_reference {arguments} --out {Path(runs) / f'{case}_n{n}'}"
+
+
+def check_loading_time(directory, arguments):
+    """ValueError unless the run in ``directory`` was loaded over the plan's ``--loading-periods``."""
+    planned = float(arguments.split("--loading-periods ")[1].split()[0])
+    run = io.read_run_json(directory)["parameters"]["scene"]["loading_periods"]
+    if run != planned:
+        raise ValueError(f"{directory} was loaded over {run:g} T₁, the plan says {planned:g} T₁: "
+                         "point --runs at the dataset's runs")
 
 
 def finished(directory):
@@ -193,15 +213,19 @@ def write_csv(path, columns):
 
 
 def extract(runs):
-    DATA.mkdir(parents=True, exist_ok=True)
+    """Rewrite every CSV of ``DATA`` (and its README) from the finished runs of the plan in ``runs``."""
     index = []
     for case, n, arguments in plan():
         directory = Path(runs) / f"{case}_n{n}"
         if not finished(directory):
             continue
+        check_loading_time(directory, arguments)
         outcome = json.loads((directory / "outcome.json").read_text())
-        index.append({"case": case, "n": n, "command": command("RUNS", case, n, arguments).replace("RUNS/", "/work/runs/fem/"),
+        index.append({"case": case, "n": n, "command": command(RUNS, case, n, arguments),
                       "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"]})
+    DATA.mkdir(parents=True, exist_ok=True)
+    for stale in DATA.glob("*.csv"):  # a case whose runs are missing must not keep old files
+        stale.unlink()
     finest = {}
     slow = slow_cases()
     for entry in index:
@@ -235,15 +259,16 @@ neo-Hookean (`quadratic`: p = κ(1 − J), Eq. S-4) with von Mises plasticity on
 stress, no hardening; one-point hexahedra with the EAS-derived hourglass stiffness and the
 Flanagan–Belytschko γ vectors; octant mesh `octant_mesh(n, m = round(2n/3))`. The walls start at
 rest touching the poles, ramp up over 2 T₁ and then move at constant rates; the fastest wall
-reaches `to`·R_p0 after 30 fundamental periods T₁ (`validation/study_fem_rate.py` chose this),
-mass-proportional damping ξ = 0.05 of the fundamental mode.
+reaches `to`·R_p0 after 480 fundamental periods T₁ (from there on, doubling the loading time
+changes the wall force by less than 0.5 % in every case: Loading rate, below), mass-proportional
+damping ξ = 0.05 of the fundamental mode.
 
 **Every value is for the full particle** (the octant's force and contact area × 4, its volume and
 energies × 8), SI units. Each CSV holds every second history row: rows are evenly spaced in
-time, so after the ramp (ρ > 0.9924, the first ~15 rows) they are evenly spaced in the fastest
-wall's position, Δρ = 0.00103. Row 0 is the undeformed state. The rows sit at nearly the same ρ
-at every mesh level (each is written at the time step nearest its time, and the levels' steps
-differ, so to within one step's wall travel), and levels are compared row by row.
+time, so after the 2 T₁ ramp-up they are evenly spaced in the fastest wall's position,
+Δρ = ROW_SPACING (median). Row 0 is the undeformed state. The rows sit at the same ρ at every
+mesh level (to within the wall's travel in one time step, which `extract` checks to be below 1 %
+of the spacing and prints per case), so levels compare row by row.
 
 Conventions the comparison with the contact law needs:
 - ρ = `relative_position_x` = w_x/R_p0 and r̄ = `scaled_position_x` = w_x/R_eq, with
@@ -320,36 +345,34 @@ changes by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial 
 the hydrostatic path at n = 16. The closed-die wall travels 0.40 R_p0 in the loading time, the
 hydrostatic walls 0.22 R_p0. From 480 to 960 T₁ the closed die changes by a median 0.06 % and at
 most 0.55 % (at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %),
-1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). The triaxial CSVs are loaded over
-30 T₁ and carry the larger error; the validation's triaxial comparison has no FEM uncertainty.
+1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). Until stop 12 the triaxial CSVs
+were loaded over 30 T₁ and carried the larger error.
 
 **The rigid-plastic check changes most.** With E/σy = 1000 (`--n 16 --cases 0.3:10e6 --periods
 30,480,960`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
 ρ = 0.808, 94 % of the rows above 0.5 %). A loading time in units of T₁ fixes the wall speed
 relative to the elastic wave speed, so the inertial stresses, of order density × speed², scale
 with E, and relative to σy with E/σy: ten times those of the σy = 100 MPa cases. From 480 to
-960 T₁ it changes by a median 0.15 % and at most 0.41 %. The committed
-`rigid_plastic_hydrostatic_nu0.30_sy10.csv` (30 T₁) therefore overstates the quasi-static force
-at 95 % of its rows (column `F_P > F_2P`), and with it the rigid-plastic offset of the
-validation's scaled-force collapse.
+960 T₁ it changes by a median 0.15 % and at most 0.41 %. Until stop 12
+`rigid_plastic_hydrostatic_nu0.30_sy10.csv` was loaded over 30 T₁ and overstated the
+quasi-static force at 95 % of its rows (column `F_P > F_2P`), and with it the rigid-plastic
+offset of the validation's scaled-force collapse.
 
-**The dataset uses 30 T₁ and does not meet the criterion**: the median change on doubling does
-(0.34 %, 0.38 %), the maximum does not (1.0 %, 3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of
-the rows change by more than 0.5 %. A dataset at 480 T₁ costs 16 × the run times below: for
-ν = 0.49 at n = 24 some 2.1 h per case on 2 idle threads (16 × the 8.0 min of
-`validation/bench_fem_scenes.py`), about 10 h for the n = 24 level.
+**The dataset is loaded over 480 T₁.** Until stop 12 it was loaded over 30 T₁, where the median
+change on doubling met the criterion (0.34 %, 0.38 %) but the maximum did not (1.0 %, 3.9 %), and
+20 % (ν = 0.3) and 34 % (ν = 0.49) of the rows changed by more than 0.5 %; 480 T₁ takes 16 × as
+many steps (`index.csv`, below).
 
-**Its loading-rate error is measured instead.** Each hydrostatic case also has a run at n = 12
-over 480 T₁ (`<case>_P480` in `index.csv`). `convergence_<case>.csv` holds its force at the
-dataset's rows (`force_x_n12_P480`) and `force_x_rate_error`: twice the largest value of
-|F(n = 12, 30 T₁) − F(n = 12, 480 T₁)|/F(n = 12, 480 T₁) within ±2 rows (Δρ = ±0.002: the knee and
+**Its remaining loading-rate error is measured.** Each hydrostatic case also has a run at n = 12
+over 960 T₁ (`<case>_P960` in `index.csv`). `convergence_<case>.csv` holds its force at the
+dataset's rows (`force_x_n12_P960`) and `force_x_rate_error`: twice the largest value of
+|F(n = 12, 480 T₁) − F(n = 12, 960 T₁)|/F(n = 12, 960 T₁) within ±2 rows (Δρ = ±0.002: the knee and
 the first contacts sit within one row of each other at n = 12, 16 and 24; the factor 2 because a
-finer mesh changes more, below). The undoubled difference is printed per case with the
-convergence tables at the end of this file: its median is 0.30–0.61 %, its maximum 0.77–4.74 %
-(ν = 0.49, σy = 100 MPa, at the knee). The validation (`python -m validation`) adds
-`force_x_rate_error` to the Richardson error as the FEM's uncertainty.
+finer mesh changes more, below). The validation (`python -m validation`) adds
+`force_x_rate_error` to the Richardson error as the FEM's uncertainty. RATE_OVERVIEW
 
-**A finer mesh changes more, and a correction does not transfer.** `python
+**A finer mesh changes more, and a correction does not transfer.** This was measured on the
+30 T₁ loading, where the changes are large enough to compare: `python
 validation/study_fem_rate.py --n 16 --cases NU:SY --periods 30,480 --correct-from 12` repeats the
 30 → 480 T₁ comparison at n = 16 for each case (and `--n 12 … --periods 30,480` at n = 12); the
 largest change is on every history row (not every second, as in the CSVs), the band columns on the
@@ -402,10 +425,60 @@ remove.
 """
 
 
+def area_revision_note(report):
+    """The README's paragraph on the contact-area code revision the runs used (:func:`area_revision_check`)."""
+    check = ("The check at the end of this file recomputes each run's final-row areas from its final "
+             "checkpoint with the current code (the final state has faces partly in contact, so the "
+             "interpolated-boundary code is exercised).")
+    if not any(line.endswith("(earlier surface.py)") for line in report):
+        return f"Contact-area columns: every run started after the last edit of `fem_reference/surface.py`. {check}"
+    return ("Contact-area columns and code revisions: `fem_reference/surface.py` was last edited while "
+            "the dataset was running, so the runs started before that edit (marked `earlier surface.py` "
+            "in the check) computed `area_*` and `tributary_area_*` with the previous revision. "
+            f"{check} A difference of 0 there means the two revisions agree on that state, but earlier rows "
+            "of those runs were not recomputed (that needs the displacement field of every row, i.e. a rerun).")
+
+
+def row_spacing():
+    """Median Δρ between the rows of the hydrostatic case files written."""
+    steps = [np.diff(-read_csv_columns(path)["relative_position_x"]) for path in sorted(DATA.glob("hydrostatic_*.csv"))]
+    return float(np.median(np.concatenate(steps))) if steps else math.nan
+
+
+def rate_overview():
+    """The README's sentence on the dataset's loading-rate error, from the convergence files written."""
+    stats = []
+    for nu, sy in HYDROSTATIC:
+        path = DATA / f"convergence_{case_name(nu, sy)}.csv"
+        table = read_csv_columns(path) if path.exists() else {}
+        if "force_x_rate_error" not in table:
+            continue
+        rho = table["relative_position_x"]
+        inside = (rho >= 0.78) & (rho <= 0.98)
+        change = relative_change(table[f"force_x_n{RATE_LEVEL}"][inside],
+                                 table[f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}"][inside])
+        k = int(np.argmax(change))
+        stats.append((f"ν = {nu}, σy = {sy} MPa", np.median(change), change[k], rho[inside][k],
+                      np.median(table["force_x_rate_error"][inside]), np.max(table["force_x_rate_error"][inside])))
+    if not stats:
+        return "(No case has its slow run yet.)"
+    label, _, worst, where, _, _ = max(stats, key=lambda row: row[2])
+    medians, bands, band_max = [row[1] for row in stats], [row[4] for row in stats], [row[5] for row in stats]
+    def percent(*values):
+        return "–".join(dict.fromkeys(f"{100 * v:.2f}" for v in values)) + " %"
+
+    return (f"Over ρ ∈ [0.78, 0.98] in the {len(stats)} cases, the undoubled difference has a median of "
+            f"{percent(min(medians), max(medians))} and a maximum of at most {percent(worst)} ({label}, at "
+            f"ρ = {where:.3f}); `force_x_rate_error` has a median of {percent(min(bands), max(bands))} and a "
+            f"maximum of at most {percent(max(band_max))} (per case in the convergence tables at the end of "
+            "this file).")
+
+
 def write_readme(index, report):
     from fem_reference import COLUMN_DOCS
 
-    lines = [README_HEAD]
+    head = README_HEAD.replace("RATE_OVERVIEW", rate_overview())
+    lines = [head.replace("ROW_SPACING", f"{row_spacing():.5f}")]
     lines += [f"| `{name}` | {unit} | {meaning} |" for name, unit, meaning in COLUMN_DOCS]
     lines += ["", "## Files", "",
               "`<case>.csv`: the history at the finest level run (column n of the table below); "
@@ -415,16 +488,9 @@ def write_readme(index, report):
               "`<q>_error` = |q(24) − q*|/|q*| (2|q(24) − q(16)|/|q(24)| where the order is NaN); "
               "where only n = 12 and 16 are finished, `convergence_<case>.csv` holds the two levels and "
               "`<q>_difference` = |q(16) − q(12)|/|q(16)| instead (no Richardson value); both also hold "
-              "`force_x_n12_P480` and `force_x_rate_error` (Loading rate, above); "
-              "`index.csv`: this table (the slow runs as cases `<case>_P480`).", "",
-              "Contact-area columns and code revisions: `fem_reference/surface.py` was last edited while "
-              "the dataset was running, so the runs started before that edit (marked `earlier surface.py` "
-              "in the check at the end of this file) computed `area_*` and `tributary_area_*` with the "
-              "previous revision. The check recomputes each run's final-row areas from its final checkpoint "
-              "with the current code; a difference of 0 there means the two revisions agree on that state "
-              "(the final state has faces partly in contact, so the interpolated-boundary code is exercised), "
-              "but earlier rows of those runs were not recomputed (that needs the displacement field of every "
-              "row, i.e. a rerun).", "",
+              f"`force_x_n{RATE_LEVEL}_P{RATE_PERIODS}` and `force_x_rate_error` (Loading rate, above); "
+              f"`index.csv`: this table (the slow runs as cases `<case>_P{RATE_PERIODS}`).", "",
+              area_revision_note(report), "",
               "Regenerate a run with its command (it is resumable: `python -m fem_reference --resume DIR`), "
               "then the files with `python validation/study_fem_dataset.py extract`, which also prints "
               "the convergence tables. Wall times are on the shared 2-core machine (other jobs running, "
@@ -448,6 +514,7 @@ def convergence_table(runs, nu, sy):
     if len(histories) < 3:
         return two_level_table(runs, case, histories)
     rho = histories[LEVELS[-1]]["relative_position_x"]
+    deviation = check_same_rows(case, histories)
     table = {"relative_position_x": rho}
     for name in QUANTITIES + ("force_x_smoothed",):
         if name == "force_x_smoothed":
@@ -462,7 +529,8 @@ def convergence_table(runs, nu, sy):
     rate = table.get("force_x_rate_error", np.full(rho.shape, np.nan))
     write_csv(DATA / f"convergence_{case}.csv", table)
     out = [f"\n{case}: Richardson from n = {LEVELS} (error = |f(n=24) − f*|/|f*|; F̃: force averaged over 11 rows; "
-           f"rate: loading-rate error, n = {RATE_LEVEL} over 30 against {RATE_PERIODS} T₁)"]
+           f"rate: loading-rate error, n = {RATE_LEVEL} over {LOADING_PERIODS} against {RATE_PERIODS} T₁; "
+           f"the levels' rows agree in ρ to {deviation:.1e})"]
     out.append("  ρ      F12 [N]   F16 [N]   F24 [N]   F* [N]    p     err F    err F̃   rate     A24 [mm²]  p_A   err A    err R_eq")
     for target in TABLE_RHO:
         i = int(np.argmin(np.abs(rho - target)))
@@ -500,10 +568,25 @@ def rate_summary(rho, table):
     inside = (rho >= 0.78) & (rho <= 0.98)
     change = relative_change(table[f"force_x_n{RATE_LEVEL}"][inside], table[f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}"][inside])
     band = table["force_x_rate_error"][inside]
-    return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, 30 T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
+    return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, {LOADING_PERIODS} T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
             f"median {np.median(change):.2%}, max {change.max():.2%} at ρ = {rho[inside][np.argmax(change)]:.3f}, "
             f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as the uncertainty ({RATE_SAFETY:g} × max over {RATE_BAND_ROWS} rows): "
             f"median {np.median(band):.2%}"]
+
+
+def check_same_rows(case, histories, fraction=0.01):
+    """Largest difference in ρ between the levels' rows of ``case``; ValueError if it exceeds
+    ``fraction`` of the median row spacing (rows are written at the step nearest to their time,
+    so they differ by up to one step's wall travel, and the time step differs between levels)."""
+    rows = [h["relative_position_x"] for h in histories.values()]
+    if any(r.shape != rows[0].shape for r in rows):
+        raise ValueError(f"{case}: the mesh levels have different numbers of rows (--outputs)")
+    deviation = max(np.max(np.abs(r - rows[0])) for r in rows)
+    allowed = fraction * np.median(np.abs(np.diff(rows[0])))
+    if deviation > allowed:
+        raise ValueError(f"{case}: the mesh levels' rows differ by up to {deviation:.1e} in ρ, more than "
+                         f"{allowed:.1e}; were they loaded alike (--loading-periods)?")
+    return deviation
 
 
 def two_level_table(runs, case, histories):
@@ -512,6 +595,7 @@ def two_level_table(runs, case, histories):
     out = [f"\n{case}: levels {sorted(histories)} finished; Richardson needs {LEVELS}"]
     if len(histories) < 2:
         return out
+    out[0] += f" (their rows agree in ρ to {check_same_rows(case, histories):.1e})"
     coarse, fine = sorted(histories)[:2]
     rho = histories[fine]["relative_position_x"]
     table = {"relative_position_x": rho}
@@ -572,7 +656,7 @@ def area_revision_check(runs):
     from fem_reference import ContactSurface
     from fem_reference.scenes import Scene
 
-    edited = os.path.getmtime(Path(__file__).resolve().parents[1] / "fem_reference" / "surface.py")
+    edited = last_edit(Path(__file__).resolve().parents[1] / "fem_reference" / "surface.py")
     out = ["\ncontact areas of the final row recomputed from the final checkpoint with the current surface.py "
            f"(last edited {_utc(edited)}):",
            "  run                                        started   max |ΔA|/A over the 6 area columns"]
@@ -594,6 +678,21 @@ def area_revision_check(runs):
         flag = "  (earlier surface.py)" if started < edited else ""
         out.append(f"  {directory.name:42s} {_utc(started)[11:19]}  {difference.max():.1e}{flag}")
     return out
+
+
+def last_edit(path):
+    """When ``path`` last changed [s since the epoch]: its last commit if it is in a git checkout with
+    no uncommitted change (a checkout resets the modification time), else its modification time."""
+    path = Path(path)
+    try:
+        git = ["git", "-C", str(path.parent)]
+        dirty = subprocess.run(git + ["status", "--porcelain", "--", path.name], capture_output=True, text=True, check=True)
+        committed = subprocess.run(git + ["log", "-1", "--format=%ct", "--", path.name], capture_output=True, text=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return os.path.getmtime(path)
+    if dirty.stdout.strip() or not committed.stdout.strip():
+        return os.path.getmtime(path)
+    return float(committed.stdout)
 
 
 def _utc(seconds):
@@ -631,7 +730,7 @@ def rigid_plastic_summary(runs, yield_stress=10e6):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("action", choices=("commands", "extract"))
-    parser.add_argument("--runs", default="/work/runs/fem")
+    parser.add_argument("--runs", default=RUNS)
     args = parser.parse_args()
     if args.action == "commands":
         for case, n, arguments in plan():
