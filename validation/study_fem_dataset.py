@@ -37,7 +37,6 @@ from scipy.ndimage import maximum_filter1d
 from scipy.optimize import brentq
 
 from densecontact import io
-from validation.fem_data import read_csv_columns
 
 DATA = Path(__file__).resolve().parent / "data" / "fem"
 LEVELS = (12, 16, 24)
@@ -226,7 +225,7 @@ def extract(runs):
     DATA.mkdir(parents=True, exist_ok=True)
     for stale in DATA.glob("*.csv"):  # a case whose runs are missing must not keep old files
         stale.unlink()
-    finest = {}
+    finest, written = {}, {}
     slow = slow_cases()
     for entry in index:
         if entry["case"] not in slow and entry["n"] >= finest.get(entry["case"], {"n": 0})["n"]:
@@ -234,10 +233,12 @@ def extract(runs):
     for case, entry in finest.items():
         history = io.read_history(Path(runs) / f"{case}_n{entry['n']}")
         entry["file"] = f"{case}.csv"
-        write_csv(DATA / entry["file"], rows_every(history))
-    report = []
+        written[case] = rows_every(history)
+        write_csv(DATA / entry["file"], written[case])
+    report, tables = [], {}
     for nu, sy in HYDROSTATIC:
-        report += convergence_table(runs, nu, sy)
+        lines, tables[(nu, sy)] = convergence_table(runs, nu, sy)
+        report += lines
     report += triaxial_summary(runs)
     report += rigid_plastic_summary(runs)
     report += area_revision_check(runs)
@@ -247,7 +248,8 @@ def extract(runs):
         writer.writeheader()
         for entry in index:
             writer.writerow({"file": entry.get("file", ""), **entry})
-    write_readme(index, report)
+    spacing = row_spacing([rows for case, rows in written.items() if case.startswith("hydrostatic_")])
+    write_readme(index, report, rate_overview(tables), spacing)
     print(f"wrote {len(finest)} case files, index.csv and README.md to {DATA}")
 
 
@@ -439,19 +441,18 @@ def area_revision_note(report):
             "of those runs were not recomputed (that needs the displacement field of every row, i.e. a rerun).")
 
 
-def row_spacing():
-    """Median Δρ between the rows of the hydrostatic case files written."""
-    steps = [np.diff(-read_csv_columns(path)["relative_position_x"]) for path in sorted(DATA.glob("hydrostatic_*.csv"))]
+def row_spacing(histories):
+    """Median Δρ between the rows of the hydrostatic case ``histories`` (the CSV columns written)."""
+    steps = [np.diff(-rows["relative_position_x"]) for rows in histories]
     return float(np.median(np.concatenate(steps))) if steps else math.nan
 
 
-def rate_overview():
-    """The README's sentence on the dataset's loading-rate error, from the convergence files written."""
+def rate_overview(tables):
+    """The README's sentence on the dataset's loading-rate error, from the convergence ``tables``
+    ({(nu, sigma_y): the columns of ``convergence_<case>.csv``, or None where none was written})."""
     stats = []
-    for nu, sy in HYDROSTATIC:
-        path = DATA / f"convergence_{case_name(nu, sy)}.csv"
-        table = read_csv_columns(path) if path.exists() else {}
-        if "force_x_rate_error" not in table:
+    for (nu, sy), table in tables.items():
+        if table is None or "force_x_rate_error" not in table:
             continue
         rho = table["relative_position_x"]
         inside = (rho >= 0.78) & (rho <= 0.98)
@@ -474,11 +475,13 @@ def rate_overview():
             "this file).")
 
 
-def write_readme(index, report):
+def write_readme(index, report, rate_sentence, spacing):
+    """``DATA/README.md``: the head (with the loading-rate sentence and the median row spacing filled
+    in), the column documentation, the run index and the ``report`` lines."""
     from fem_reference import COLUMN_DOCS
 
-    head = README_HEAD.replace("RATE_OVERVIEW", rate_overview())
-    lines = [head.replace("ROW_SPACING", f"{row_spacing():.5f}")]
+    head = README_HEAD.replace("RATE_OVERVIEW", rate_sentence)
+    lines = [head.replace("ROW_SPACING", f"{spacing:.5f}")]
     lines += [f"| `{name}` | {unit} | {meaning} |" for name, unit, meaning in COLUMN_DOCS]
     lines += ["", "## Files", "",
               "`<case>.csv`: the history at the finest level run (column n of the table below); "
@@ -505,6 +508,8 @@ def write_readme(index, report):
 
 
 def convergence_table(runs, nu, sy):
+    """Report lines and the columns of ``convergence_<case>.csv`` (which it writes) for one case:
+    Richardson over the three levels, or :func:`two_level_table` while a level is unfinished."""
     case = case_name(nu, sy)
     histories = {}
     for n in LEVELS:
@@ -548,7 +553,7 @@ def convergence_table(runs, nu, sy):
                   f"max {np.nanmax(table[f'{name}_error'][inside]):.2%}; observed order median "
                   f"{np.nanmedian(table[f'{name}_order'][inside]):.2f} "
                   f"({np.isnan(table[f'{name}_order'][inside]).mean():.0%} of rows not monotone)")
-    return out
+    return out, table
 
 
 def slow_run_columns(runs, case, histories, rho):
@@ -591,10 +596,11 @@ def check_same_rows(case, histories, fraction=0.01):
 
 def two_level_table(runs, case, histories):
     """Where only two levels are finished: ``convergence_<case>.csv`` with both levels and the
-    relative difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)| (no Richardson value)."""
+    relative difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)| (no Richardson value).
+    Returns the report lines and those columns (None where fewer than two levels are finished)."""
     out = [f"\n{case}: levels {sorted(histories)} finished; Richardson needs {LEVELS}"]
     if len(histories) < 2:
-        return out
+        return out, None
     out[0] += f" (their rows agree in ρ to {check_same_rows(case, histories):.1e})"
     coarse, fine = sorted(histories)[:2]
     rho = histories[fine]["relative_position_x"]
@@ -616,7 +622,7 @@ def two_level_table(runs, case, histories):
         difference = table[f"{name}_difference"][inside]
         out.append(f"  |{name}(n={fine}) − {name}(n={coarse})|/{name} over ρ ∈ [0.78, 0.98]: "
                    f"median {np.nanmedian(difference):.2%}, max {np.nanmax(difference):.2%}")
-    return out + rate_summary(rho, table)
+    return out + rate_summary(rho, table), table
 
 
 def moving_average(values, window=SMOOTHING_ROWS):
