@@ -395,10 +395,10 @@ doubled; "corrected" is F₁₆(30 T₁) + F₁₂(480 T₁) − F₁₂(30 T₁
 The n = 16 change is larger than the n = 12 one in seven of the eight cases and leaves the plain
 n = 12 band at 12–24 % of the rows; twice the band covers it but for one row in two cases (ν = 0.3,
 σy = 100 MPa at ρ = 0.961, where a node enters contact) and 6 % of the rows, by at most 0.12 %, for
-ν = 0.49, σy = 200 MPa. At n = 24 (ν = 0.3, σy = 100 MPa: `--n 24 --cases 0.3:100e6 --periods
-30,480 --correct-from 12`) the largest change grows again, to 1.54 % (median 0.67 %); it leaves
-the plain band at 27 % of the rows, by at most 0.42 %, and twice the band covers every row
-(corrected: 1.27 %, median 0.14 %). The correction lowers the median difference to 0.09–0.25 % but the maximum
+ν = 0.49, σy = 200 MPa. At n = 24 (ν = 0.3, σy = 100 and 200 MPa: `--n 24 --cases NU:SY
+--periods 30,480 --correct-from 12`) the largest change is 1.54 % and 0.72 % (medians 0.67 % and
+0.31 %); it leaves the plain band at 27 % and 17 % of the rows, by at most 0.42 % and 0.18 %, and
+twice the band covers every row (corrected: 1.27 % and 0.88 %). The correction lowers the median difference to 0.09–0.25 % but the maximum
 only to 0.66–2.49 % (for ν = 0.49, σy = 200 MPa not at all): the knee and the first contacts sit at
 slightly different ρ on each mesh. So the rate difference is an uncertainty of the dataset, not a
 correction to it.
