@@ -395,13 +395,23 @@ doubled; "corrected" is F₁₆(30 T₁) + F₁₂(480 T₁) − F₁₂(30 T₁
 The n = 16 change is larger than the n = 12 one in seven of the eight cases and leaves the plain
 n = 12 band at 12–24 % of the rows; twice the band covers it but for one row in two cases (ν = 0.3,
 σy = 100 MPa at ρ = 0.961, where a node enters contact) and 6 % of the rows, by at most 0.12 %, for
-ν = 0.49, σy = 200 MPa. At n = 24 (ν = 0.3, σy = 100 and 200 MPa: `--n 24 --cases NU:SY
---periods 30,480 --correct-from 12`) the largest change is 1.54 % and 0.72 % (medians 0.67 % and
-0.31 %); it leaves the plain band at 27 % and 17 % of the rows, by at most 0.42 % and 0.18 %, and
-twice the band covers every row (corrected: 1.27 % and 0.88 %). The correction lowers the median difference to 0.09–0.25 % but the maximum
-only to 0.66–2.49 % (for ν = 0.49, σy = 200 MPa not at all): the knee and the first contacts sit at
-slightly different ρ on each mesh. So the rate difference is an uncertainty of the dataset, not a
-correction to it.
+ν = 0.49, σy = 200 MPa. The correction lowers the median difference to 0.09–0.25 % but the
+maximum only to 0.66–2.49 % (for ν = 0.49, σy = 200 MPa not at all): the knee and the first
+contacts sit at slightly different ρ on each mesh. So the rate difference is an uncertainty of the
+dataset, not a correction to it.
+
+At n = 24 the same comparison (`--n 24 --cases NU:SY --periods 30,480 --correct-from 12`) gives,
+for the cases whose n = 24 run over 480 T₁ has finished:
+
+| case (σy in MPa) | max change n = 12 | n = 24 (median) | n = 24 outside the band | outside 2 × the band | corrected: max (median) |
+|---|---|---|---|---|---|
+| ν 0.3, σy 100 | 1.32 % | 1.54 % (0.67 %) | 27 % of rows, ≤ 0.42 % | none | 1.27 % (0.14 %) |
+| ν 0.3, σy 200 | 0.89 % | 0.72 % (0.31 %) | 17 %, ≤ 0.18 % | none | 0.88 % (0.08 %) |
+| ν 0.4, σy 100 | 2.20 % | 2.27 % (0.65 %) | 24 %, ≤ 0.26 % | none | 1.12 % (0.15 %) |
+| ν 0.4, σy 200 | 0.90 % | 0.77 % (0.33 %) | 14 %, ≤ 0.19 % | none | 0.87 % (0.09 %) |
+
+The plain band misses 14–27 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
+covers every row.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
 15,30,60 --damping XI`) the largest change for ν = 0.3 / 0.49 is 1.41 % / 3.75 % at ξ = 0.01,
