@@ -1,7 +1,8 @@
 """The dataset script's estimators against closed forms: Richardson extrapolation and the
 loading-rate error band (``validation/study_fem_dataset.py``); the loading-rate comparison over
-three walls (``validation/study_fem_rate.py``); and that a finished run is reused only for its own
-scene (``validation.fem_data.run_scene``)."""
+three walls (``validation/study_fem_rate.py``); that a finished run is reused only for its own
+scene (``validation.fem_data.run_scene``); and the checks ``extract`` makes before it compares
+mesh levels (rows at the same ρ, the planned loading time)."""
 
 import math
 
@@ -90,3 +91,30 @@ def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
     assert compare(slow, {**slow, "force_x": 1.001 * slow["force_x"]}, axis="x", low=0.6)[5] == 1.0
     assert compare(slow, {**slow, "force_z": 0.0 * rho}, axis="x", low=0.6)[0] == pytest.approx(0.4e-3 / 2.4)
     assert compare(slow, slow, axis="x", low=0.6)[0] == 0.0
+
+
+def test_extract_compares_levels_only_where_their_rows_sit_at_the_same_density():
+    """check_same_rows passes rows that differ by a small fraction of their spacing (it returns
+    the largest difference) and refuses larger differences or unequal row counts."""
+    from validation.study_fem_dataset import check_same_rows
+
+    rho = np.linspace(1.0, 0.78, 221)  # spacing 1e-3
+    shifted = rho + 5e-6 * np.sin(np.arange(rho.size))
+    assert check_same_rows("case", {12: {"relative_position_x": rho},
+                                    24: {"relative_position_x": shifted}}) == pytest.approx(5e-6, rel=1e-2)
+    with pytest.raises(ValueError, match="differ by up to 2.0e-05"):
+        check_same_rows("case", {12: {"relative_position_x": rho}, 24: {"relative_position_x": rho + 2e-5}})
+    with pytest.raises(ValueError, match="different numbers of rows"):
+        check_same_rows("case", {12: {"relative_position_x": rho}, 24: {"relative_position_x": rho[:-1]}})
+
+
+def test_extract_refuses_a_run_loaded_over_another_time_than_the_plan(tmp_path):
+    """check_loading_time reads run.json's loading time and compares it with the planned command's."""
+    import json
+
+    from validation.study_fem_dataset import check_loading_time
+
+    (tmp_path / "run.json").write_text(json.dumps({"parameters": {"scene": {"loading_periods": 30.0}}}))
+    check_loading_time(tmp_path, "hydrostatic --nu 0.3 --n 12 --loading-periods 30 --to 0.78")
+    with pytest.raises(ValueError, match="loaded over 30 T₁, the plan says 480 T₁"):
+        check_loading_time(tmp_path, "hydrostatic --nu 0.3 --n 12 --loading-periods 480 --to 0.78")
