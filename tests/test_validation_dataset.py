@@ -9,7 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from validation.study_fem_dataset import RATE_BAND_ROWS, RATE_SAFETY, observed_order, rate_error, richardson
+from validation.study_fem_dataset import (
+    RATE_BAND_ROWS, RATE_SAFETY, observed_order, rate_columns, rate_error, rate_extrapolation, richardson,
+)
 
 
 @pytest.mark.parametrize("order", [1.0, 1.5, 2.0])
@@ -93,7 +95,7 @@ def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
     assert compare(slow, slow, axis="x", low=0.6)[0] == 0.0
 
 
-def test_extract_compares_levels_only_where_their_rows_sit_at_the_same_density():
+def test_extract_compares_levels_only_where_their_rows_sit_at_the_same_wall_position():
     """check_same_rows passes rows that differ by a small fraction of their spacing (it returns
     the largest difference) and refuses larger differences or unequal row counts."""
     from validation.study_fem_dataset import check_same_rows
@@ -118,3 +120,23 @@ def test_extract_refuses_a_run_loaded_over_another_time_than_the_plan(tmp_path):
     check_loading_time(tmp_path, "hydrostatic --nu 0.3 --n 12 --loading-periods 30 --to 0.78")
     with pytest.raises(ValueError, match="loaded over 30 T₁, the plan says 480 T₁"):
         check_loading_time(tmp_path, "hydrostatic --nu 0.3 --n 12 --loading-periods 480 --to 0.78")
+
+
+@pytest.mark.parametrize("periods, slow_periods", [(30.0, 480.0), (480.0, 960.0)])
+def test_rate_extrapolation_recovers_the_quasi_static_limit_of_a_first_order_change(periods, slow_periods):
+    """F(P) = F_∞ + C/P: the change F(P) − F(Q) times the factor is F(P) − F_∞ exactly; the
+    dataset's band is that factor × RATE_SAFETY × the widened change."""
+    def force(loading_periods):
+        return 50.0 + 300.0 / loading_periods
+
+    limit = 50.0
+    factor = rate_extrapolation(periods, slow_periods)
+    assert factor * (force(periods) - force(slow_periods)) == pytest.approx(force(periods) - limit, rel=1e-12)
+    rho = np.linspace(0.98, 0.78, 41)
+    columns = rate_columns(rho, np.full_like(rho, force(periods)), rho.copy(), np.full_like(rho, force(slow_periods)),
+                           periods=periods, slow_periods=slow_periods)
+    change = (force(periods) - force(slow_periods)) / force(slow_periods)
+    assert np.allclose(columns["force_x_rate_error"], RATE_SAFETY * factor * change, rtol=1e-12, atol=0)
+    assert np.all(columns[f"force_x_n12_P{slow_periods:g}"] == force(slow_periods))
+    with pytest.raises(ValueError, match="slow_periods must exceed periods"):
+        rate_extrapolation(slow_periods, periods)

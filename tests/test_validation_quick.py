@@ -83,7 +83,7 @@ def test_calibrated_frenning_pressure_is_below_the_textbook_hardness(comparison)
 
 def test_fem_uncertainty_has_both_parts_where_a_convergence_table_exists(comparison):
     """Discretisation and loading-rate parts are finite, and the rate part bounds the stored
-    n = 12 difference between the 30 T₁ and the slow run at every row."""
+    n = 12 difference between the dataset's loading time and the slow run at every row."""
     curves, _, _ = comparison
     for case in HYDROSTATIC_CASES:
         table = convergence(case.name, DATA_DIR)

@@ -1,7 +1,8 @@
 """Benchmark of fem_reference scenes: wall time of the paper mesh (n = 24, m = 16) to ρ = 0.78.
 
-Two measurements, side by side in one run, of the hydrostatic scene of the dataset (E = 10 GPa,
-σy = 100 MPa, default loading time and damping):
+Two measurements, side by side in one run, of the hydrostatic scene of the dataset's cases
+(E = 10 GPa, σy = 100 MPa) at the scene's default loading time (30 T₁; the dataset's 480 T₁ takes
+16 × as many steps) and damping:
 
 - ``--full``: the scene end to end for each ν given (outputs, contact areas and checkpoints
   included), written to a scratch run directory under ``--runs`` (deleted first, so it is always

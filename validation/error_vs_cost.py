@@ -59,7 +59,7 @@ def fem_rows(quick_curves, data_dir):
                 reference = ("Richardson F*", table["relative_position_x"], table["force_x_extrapolated"])
             for key in table:
                 level = key[len("force_x_n"):]
-                if key.startswith("force_x_n") and level.isdigit():  # not force_x_n12_P480
+                if key.startswith("force_x_n") and level.isdigit():  # not force_x_n12_P960
                     n = int(level)
                     levels[n] = (f"dataset n={n}", table["relative_position_x"], table[key],
                                  index.get((case.name, n), np.nan))

@@ -4,7 +4,7 @@ From the hydrostatic runs at three mesh levels it writes, into its own directory
 ``validation/study_fem_dataset.py`` writes into ``validation/data/fem/``: ``<case>.csv`` (the
 finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error at
 every row, by that script's :func:`richardson`, and the loading-rate error of the n = 12 level
-against a slow run over ``RATE_PERIODS`` T₁ made here, by its :func:`rate_error`), the triaxial
+against a slow run over twice the mode's loading time made here, by its :func:`rate_error`), the triaxial
 paths and the rigid-plastic hydrostatic check, all over the mode's loading time (the dataset's
 ``LOADING_PERIODS`` in ``--full``), and ``index.csv`` (case, level, file, wall time). The
 comparison stages then read this directory exactly as they read the committed one.
@@ -46,19 +46,22 @@ def convergence_columns(levels):
     return table
 
 
-def slow_run_columns(curve, name, runs_dir, rows):
-    """The slow run of case ``name`` at ``curve``'s level (``RATE_PERIODS``), run or read back here,
-    and the dataset's loading-rate columns (``study_fem_dataset.rate_columns``) of ``curve``'s
-    first ``rows`` rows against it."""
-    from .study_fem_dataset import RATE_PERIODS, rate_columns, slow_case
+def slow_run_columns(curve, name, runs_dir, rows, loading_periods):
+    """The slow run of case ``name`` at ``curve``'s level (twice ``loading_periods``, the loading
+    time of ``curve`` in T₁), run or read back here, and the dataset's loading-rate columns
+    (``study_fem_dataset.rate_columns``) of ``curve``'s first ``rows`` rows against it."""
+    from .study_fem_dataset import rate_columns, slow_case
 
-    slow = quick_hydrostatic(case_by_name(name), curve.n, Path(runs_dir) / f"{slow_case(name)}_n{curve.n}",
-                             loading_periods=RATE_PERIODS)
-    return rate_columns(curve.rho[:rows], curve.force[:rows], slow.rho, slow.force)
+    directory = Path(runs_dir) / f"{slow_case(name, 2 * loading_periods)}_n{curve.n}"
+    slow = quick_hydrostatic(case_by_name(name), curve.n, directory, loading_periods=2 * loading_periods)
+    return rate_columns(curve.rho[:rows], curve.force[:rows], slow.rho, slow.force,
+                        periods=loading_periods, slow_periods=2 * loading_periods)
 
 
 def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
+    from fem_reference.scenes import DEFAULT_LOADING_PERIODS
+
     from .study_fem_dataset import RATE_LEVEL
 
     out_dir = Path(out_dir)
@@ -74,7 +77,9 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
         if len(by_level) >= 3:
             table = convergence_columns(by_level)
             if RATE_LEVEL in by_level:
-                table.update(slow_run_columns(by_level[RATE_LEVEL], name, runs_dir, len(table["relative_position_x"])))
+                periods = DEFAULT_LOADING_PERIODS if mode.loading_periods is None else mode.loading_periods
+                table.update(slow_run_columns(by_level[RATE_LEVEL], name, runs_dir,
+                                              len(table["relative_position_x"]), periods))
             _write_columns(out_dir / f"convergence_{name}.csv", table)
     n = mode.triaxial_level
     for path, rates in TRIAXIAL_PATHS.items():

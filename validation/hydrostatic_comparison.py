@@ -15,8 +15,9 @@
 
 The FEM is uncertain by its discretisation error (the Richardson estimate of
 ``convergence_<case>.csv``, at the dataset's finest level) plus its loading-rate error (the
-same file's ``force_x_rate_error``: twice the difference of the n = 12 level over the dataset's
-480 T₁ from a run over 960 T₁, widened over ±2 rows; ``validation/study_fem_dataset.py``); a law–FEM difference larger
+same file's ``force_x_rate_error``: the difference of the n = 12 level over the dataset's 480 T₁
+from a run over 960 T₁, widened over ±2 rows, extrapolated to infinitely slow loading and doubled
+for the finer meshes; ``validation/study_fem_dataset.rate_columns``); a law–FEM difference larger
 than that sum is *resolvable*. Without a convergence file, or without the rate error in it, the
 uncertainty is unknown (NaN).
 """

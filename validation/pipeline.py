@@ -43,7 +43,7 @@ class Mode:
     triaxial_level: int
     dem: str
     use_dataset: bool
-    loading_periods: float = None
+    loading_periods: float | None = None
     """Loading time of the FEM runs [T₁] (None: the scene's default, 30)."""
 
 
@@ -82,6 +82,7 @@ def fem_runs(mode, work_dir, log=print):
             log(f"  {case.name} n={n}: {curve.wall_time:.1f} s, F(ρ=0.78) = {curve.force[-1]:.1f} N")
     frames_case = HYDROSTATIC_CASES[0]
     frames_dir = work_dir / "fem" / f"{frames_case.name}_n{mode.frames_level}_frames"
+    # the scene's default loading time: the snapshots are pictures, not reference data
     frames = quick_hydrostatic(frames_case, mode.frames_level, frames_dir, frames=9)
     if mode.frames_level not in mode.hydrostatic_levels:
         curves[frames_case.name].append(frames)

@@ -46,7 +46,7 @@ QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
 PLATES = "rigid_plastic_plates_nu0.30_sy10"
 SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
 RUNS = "/work/runs/fem480"
-"""Where the runs are (``--runs``), as written into ``index.csv``."""
+"""Where the runs are (default of ``--runs``; the commands in ``index.csv`` name that directory)."""
 TABLE_RHO = (0.98, 0.95, 0.90, 0.85, 0.82, 0.81, 0.80, 0.79, 0.78)
 LOADING_PERIODS = 480
 """Loading time [T₁] of every run of the dataset: from 480 T₁ on, doubling it changes the wall
@@ -59,7 +59,7 @@ RATE_BAND_ROWS = 5
 """Rows (Δρ ≈ 0.001 apart) of the running maximum that widens the loading-rate error to a band:
 the pore-closure knee and the first contacts sit within one row of each other at n = 12, 16, 24."""
 RATE_SAFETY = 2.0
-"""Factor on the n = 12 band: the loading-rate change of a finer mesh is larger in places.
+"""Factor on the n = 12 band for the finer mesh levels, whose loading-rate change is larger in places.
 At n = 16 (``python validation/study_fem_rate.py --n 16 --cases NU:SY --periods 30,480
 --correct-from 12``, all eight cases; table in the data README) the change from 30 to 480 T₁
 leaves the undoubled n = 12 band at 12–24 % of the rows, by up to 0.75 %, and twice the band at
@@ -67,9 +67,9 @@ one row in two cases (at most 0.44 %) and at 6 % of the rows of ν = 0.49, σy =
 0.12 %)."""
 
 
-def slow_case(case):
-    """Name of the slow (``RATE_PERIODS``) run of a hydrostatic case."""
-    return f"{case}_P{RATE_PERIODS}"
+def slow_case(case, periods=RATE_PERIODS):
+    """Name of the slow run (over ``periods`` T₁) of a hydrostatic case."""
+    return f"{case}_P{periods:g}"
 
 
 def case_name(nu, sy):
@@ -111,9 +111,11 @@ def command(runs, case, n, arguments):
 
 def check_loading_time(directory, arguments):
     """ValueError unless the run in ``directory`` was loaded over the plan's ``--loading-periods``."""
-    planned = float(arguments.split("--loading-periods ")[1].split()[0])
-    run = io.read_run_json(directory)["parameters"]["scene"]["loading_periods"]
-    if run != planned:
+    planned = float(arguments.split("--loading-periods ")[1].split()[0])  # every plan() entry has it
+    run = io.read_run_json(directory)["parameters"]["scene"].get("loading_periods")
+    if run is None:
+        raise ValueError(f"{directory}/run.json has no loading time: not a run of fem_reference's scenes")
+    if not math.isclose(run, planned, rel_tol=1e-12):
         raise ValueError(f"{directory} was loaded over {run:g} T₁, the plan says {planned:g} T₁: "
                          "point --runs at the dataset's runs")
 
@@ -166,20 +168,32 @@ def change_over(change, scale):
         return np.where(scale > 0.0, change / scale, np.where(change == 0.0, 0.0, np.inf))
 
 
+def rate_extrapolation(periods, slow_periods):
+    """Factor from the change between loading times P < Q to the rate error of the faster run.
+
+    For a change first order in the loading rate, F(P) = F_∞ + C/P, the error of the faster run is
+    F(P) − F_∞ = Q/(Q − P) · (F(P) − F(Q)): 2 for a doubling, 16/15 for 30 against 480 T₁.
+    """
+    if not slow_periods > periods > 0:
+        raise ValueError(f"slow_periods must exceed periods > 0, got periods={periods!r}, slow_periods={slow_periods!r}")
+    return slow_periods / (slow_periods - periods)
+
+
 def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=RATE_SAFETY):
-    """Loading-rate error of a force curve: ``safety`` × |F − F_slow|/F_slow, widened to a band.
+    """Loading-rate change of a force curve: ``safety`` × |F − F_slow|/F_slow, widened to a band.
 
     The slow run's force is interpolated linearly at the rows ``rho`` (its rows sit at other
     ρ, because the 2 T₁ ramp-up is a different share of its loading), and the relative
     difference at each row is replaced by its largest value within ``window`` rows around it,
     so that the band also covers a mesh level whose steep parts (the first contacts, the
     pore-closure knee) sit a row or two away; ``safety`` covers the larger rate error of the
-    finer levels (``RATE_SAFETY``). 0 where both forces are 0.
+    finer levels (``RATE_SAFETY``); :func:`rate_columns` also extrapolates it to infinitely slow
+    loading. 0 where both forces are 0.
 
     Parameters
     ----------
     rho, force : ndarray
-        ρ = w/R_p0 (decreasing) and the face force [N] of the run loaded over 30 T₁.
+        ρ = w/R_p0 (decreasing) and the face force [N] of the faster run.
     slow_rho, slow_force : ndarray
         The same of the slow run (``RATE_PERIODS``).
     window : int
@@ -191,11 +205,14 @@ def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=R
     return safety * maximum_filter1d(change, size=window, mode="nearest")
 
 
-def rate_columns(rho, force, slow_rho, slow_force):
+def rate_columns(rho, force, slow_rho, slow_force, periods=LOADING_PERIODS, slow_periods=RATE_PERIODS):
     """The loading-rate columns of ``convergence_<case>.csv`` at the rows ``rho``: the slow run's
-    force ``force_x_n12_P480`` and ``force_x_rate_error`` (:func:`rate_error`) of ``force``."""
-    return {f"force_x_n{RATE_LEVEL}_P{RATE_PERIODS}": at_positions(rho, slow_rho, slow_force),
-            "force_x_rate_error": rate_error(rho, force, slow_rho, slow_force)}
+    force ``force_x_n12_P960`` and ``force_x_rate_error``, the loading-rate error of ``force``
+    (loaded over ``periods`` T₁): :func:`rate_error` against the run over ``slow_periods`` T₁
+    with the safety factor ``RATE_SAFETY`` × :func:`rate_extrapolation`."""
+    safety = RATE_SAFETY * rate_extrapolation(periods, slow_periods)
+    return {f"force_x_n{RATE_LEVEL}_P{slow_periods:g}": at_positions(rho, slow_rho, slow_force),
+            "force_x_rate_error": rate_error(rho, force, slow_rho, slow_force, safety=safety)}
 
 
 def rows_every(history, stride=2):
@@ -212,7 +229,10 @@ def write_csv(path, columns):
 
 
 def extract(runs):
-    """Rewrite every CSV of ``DATA`` (and its README) from the finished runs of the plan in ``runs``."""
+    """Rewrite every CSV of ``DATA`` (and its README) from the finished runs of the plan in ``runs``.
+
+    Every run is read and checked (loading time, rows at the same ρ) before the first file is
+    written, so a failed check leaves ``DATA`` as it was."""
     index = []
     for case, n, arguments in plan():
         directory = Path(runs) / f"{case}_n{n}"
@@ -220,21 +240,16 @@ def extract(runs):
             continue
         check_loading_time(directory, arguments)
         outcome = json.loads((directory / "outcome.json").read_text())
-        index.append({"case": case, "n": n, "command": command(RUNS, case, n, arguments),
+        index.append({"case": case, "n": n, "command": command(runs, case, n, arguments),
                       "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"]})
-    DATA.mkdir(parents=True, exist_ok=True)
-    for stale in DATA.glob("*.csv"):  # a case whose runs are missing must not keep old files
-        stale.unlink()
     finest, written = {}, {}
     slow = slow_cases()
     for entry in index:
         if entry["case"] not in slow and entry["n"] >= finest.get(entry["case"], {"n": 0})["n"]:
             finest[entry["case"]] = entry
     for case, entry in finest.items():
-        history = io.read_history(Path(runs) / f"{case}_n{entry['n']}")
         entry["file"] = f"{case}.csv"
-        written[case] = rows_every(history)
-        write_csv(DATA / entry["file"], written[case])
+        written[case] = rows_every(io.read_history(Path(runs) / f"{case}_n{entry['n']}"))
     report, tables = [], {}
     for nu, sy in HYDROSTATIC:
         lines, tables[(nu, sy)] = convergence_table(runs, nu, sy)
@@ -243,6 +258,14 @@ def extract(runs):
     report += rigid_plastic_summary(runs)
     report += area_revision_check(runs)
     print("\n".join(report))
+    DATA.mkdir(parents=True, exist_ok=True)
+    for stale in DATA.glob("*.csv"):  # a case whose runs are missing must not keep old files
+        stale.unlink()
+    for case, entry in finest.items():
+        write_csv(DATA / entry["file"], written[case])
+    for (nu, sy), table in tables.items():
+        if table is not None:
+            write_csv(DATA / f"convergence_{case_name(nu, sy)}.csv", table)
     with open(DATA / "index.csv", "w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds", "steps", "command"])
         writer.writeheader()
@@ -262,13 +285,14 @@ stress, no hardening; one-point hexahedra with the EAS-derived hourglass stiffne
 Flanagan–Belytschko γ vectors; octant mesh `octant_mesh(n, m = round(2n/3))`. The walls start at
 rest touching the poles, ramp up over 2 T₁ and then move at constant rates; the fastest wall
 reaches `to`·R_p0 after 480 fundamental periods T₁ (from there on, doubling the loading time
-changes the wall force by less than 0.5 % in every case: Loading rate, below), mass-proportional
-damping ξ = 0.05 of the fundamental mode.
+changes the wall force of every hydrostatic case by less than 0.5 % at n = 12: Loading rate,
+below), mass-proportional damping ξ = 0.05 of the fundamental mode.
 
 **Every value is for the full particle** (the octant's force and contact area × 4, its volume and
 energies × 8), SI units. Each CSV holds every second history row: rows are evenly spaced in
 time, so after the 2 T₁ ramp-up they are evenly spaced in the fastest wall's position,
-Δρ = ROW_SPACING (median). Row 0 is the undeformed state. The rows sit at the same ρ at every
+Δρ = ROW_SPACING (median) in the hydrostatic CSVs (the other runs' walls travel other distances
+in as many rows). Row 0 is the undeformed state. The rows sit at the same ρ at every
 mesh level (to within the wall's travel in one time step, which `extract` checks to be below 1 %
 of the spacing and prints per case), so levels compare row by row.
 
@@ -288,6 +312,9 @@ Conventions the comparison with the contact law needs:
 - `average_stress_xx` = −2 force_x w_x / V (Eq. S-2, tension positive); `pressure` = −tr σ/3 (S-3).
 
 ## Loading rate
+
+The quasi-static criterion: the largest change |ΔF|/F of the wall force over ρ ∈ [0.78, 0.98]
+stays below 0.5 % when the loading time is doubled.
 
 `nice -n 15 python validation/study_fem_rate.py --n 12 --cases NU:SY --periods P1,P2,…` compares
 wall forces at equal ρ over ρ ∈ [0.78, 0.98] when the loading time is doubled (ξ = 0.05, ramp
@@ -329,15 +356,16 @@ below come from `--periods 15,30,60,120,240,480,960` (ν = 0.3, σy = 100 MPa), 
 | n = 12, ν = 0.49, σy = 100 MPa | 480 → 960 | 0.24 % | 0.02 % | ρ = 0.805 | 1.4e-5 |
 | n = 12, ν = 0.49, σy = 200 MPa | 480 → 960 | 0.27 % | 0.01 % | ρ = 0.957 | 6.4e-6 |
 
-**From 480 T₁ on the criterion holds for every case**: doubling 480 to 960 T₁ changes the force
-by at most 0.16–0.38 % (median 0.01–0.02 %) in all eight (for ν ≤ 0.4 it held from 240 T₁, for
-ν = 0.3 from 120 T₁ at n = 12 and at n = 16). The median change is first order in the loading
-rate (it halves with each doubling); from 240 T₁ on the largest change mostly no longer falls. For
-ν = 0.49, σy = 100 MPa it sits at the knee where the pores close and the force rises tenfold
-within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading times there are shifted by
-Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁). In the other cases it sits at
-ρ ≈ 0.96–0.97, where a ring of nodes enters contact while the force is still small, a discrete
-event whose timing shifts a little with the rate.
+**From 480 T₁ on the criterion holds for every hydrostatic case**: doubling 480 to 960 T₁
+changes the force by at most 0.16–0.38 % (median 0.01–0.02 %) in all eight at n = 12. For
+ν ≤ 0.4 it holds from 120 T₁ on (at n = 12, and for ν = 0.3, σy = 100 MPa at n = 16 too), for
+ν = 0.45 from 240 T₁ (the fastest loading run for it), for ν = 0.49 only from 480 T₁. The median
+change is first order in the loading rate (it halves with each doubling); from 240 T₁ on the
+largest change mostly no longer falls. For ν = 0.49, σy = 100 MPa it sits at the knee where the
+pores close and the force rises tenfold within Δρ ≈ 0.01 (ρ ≈ 0.805): the curves of two loading
+times there are shifted by Δρ = 1.3·10⁻³ (30 → 60 T₁) to 1.5·10⁻⁴ (120 → 240 T₁). At 480 → 960
+T₁ it sits in the other cases at ρ ≈ 0.96–0.97, where a ring of nodes enters contact while the
+force is still small, a discrete event whose timing shifts a little with the rate.
 
 **The triaxial paths change more.** `python validation/study_fem_rate.py --n 16 --cases 0.3:100e6
 --rates R --periods 30,480,960` (`--to 0.6` for the closed die; at each row the largest change of
@@ -347,30 +375,34 @@ changes by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial 
 the hydrostatic path at n = 16. The closed-die wall travels 0.40 R_p0 in the loading time, the
 hydrostatic walls 0.22 R_p0. From 480 to 960 T₁ the closed die changes by a median 0.06 % and at
 most 0.55 % (at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %),
-1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). Until stop 12 the triaxial CSVs
-were loaded over 30 T₁ and carried the larger error.
+1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %): the closed die misses the criterion
+by 0.05 % at one row. The triaxial paths have no slow run of their own in the dataset, so the
+validation's triaxial comparison carries no FEM rate uncertainty; the previous dataset loaded them
+over 30 T₁, with the larger error.
 
 **The rigid-plastic check changes most.** With E/σy = 1000 (`--n 16 --cases 0.3:10e6 --periods
 30,480,960`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
 ρ = 0.808, 94 % of the rows above 0.5 %). A loading time in units of T₁ fixes the wall speed
 relative to the elastic wave speed, so the inertial stresses, of order density × speed², scale
 with E, and relative to σy with E/σy: ten times those of the σy = 100 MPa cases. From 480 to
-960 T₁ it changes by a median 0.15 % and at most 0.41 %. Until stop 12
+960 T₁ it changes by a median 0.15 % and at most 0.41 %. In the previous dataset
 `rigid_plastic_hydrostatic_nu0.30_sy10.csv` was loaded over 30 T₁ and overstated the
 quasi-static force at 95 % of its rows (column `F_P > F_2P`), and with it the rigid-plastic
 offset of the validation's scaled-force collapse.
 
-**The dataset is loaded over 480 T₁.** Until stop 12 it was loaded over 30 T₁, where the median
-change on doubling met the criterion (0.34 %, 0.38 %) but the maximum did not (1.0 %, 3.9 %), and
-20 % (ν = 0.3) and 34 % (ν = 0.49) of the rows changed by more than 0.5 %; 480 T₁ takes 16 × as
-many steps (`index.csv`, below).
+**The dataset is loaded over 480 T₁.** The previous one was loaded over 30 T₁, where the
+median change on doubling was below 0.5 % (0.34 %, 0.38 %) but the maximum was not (1.0 %,
+3.9 %), and 20 % (ν = 0.3) and 34 % (ν = 0.49) of the rows changed by more than 0.5 %; 480 T₁
+takes 16 × as many time steps.
 
 **Its remaining loading-rate error is measured.** Each hydrostatic case also has a run at n = 12
 over 960 T₁ (`<case>_P960` in `index.csv`). `convergence_<case>.csv` holds its force at the
-dataset's rows (`force_x_n12_P960`) and `force_x_rate_error`: twice the largest value of
+dataset's rows (`force_x_n12_P960`) and `force_x_rate_error`: four times the largest value of
 |F(n = 12, 480 T₁) − F(n = 12, 960 T₁)|/F(n = 12, 960 T₁) within ±2 rows (Δρ = ±0.002: the knee and
-the first contacts sit within one row of each other at n = 12, 16 and 24; the factor 2 because a
-finer mesh changes more, below). The validation (`python -m validation`) adds
+the first contacts sit within one row of each other at n = 12, 16 and 24). One factor 2 =
+960/(960 − 480) extrapolates the change to infinitely slow loading, the change being first order
+in the rate (`rate_extrapolation`); the other, `RATE_SAFETY`, covers the larger change of the
+finer meshes (below). The validation (`python -m validation`) adds
 `force_x_rate_error` to the Richardson error as the FEM's uncertainty. RATE_OVERVIEW
 
 **A finer mesh changes more, and a correction does not transfer.** This was measured on the
@@ -396,7 +428,7 @@ The n = 16 change is larger than the n = 12 one in seven of the eight cases and 
 n = 12 band at 12–24 % of the rows; twice the band covers it but for one row in two cases (ν = 0.3,
 σy = 100 MPa at ρ = 0.961, where a node enters contact) and 6 % of the rows, by at most 0.12 %, for
 ν = 0.49, σy = 200 MPa. The correction lowers the median difference to 0.09–0.25 % but the
-maximum only to 0.66–2.49 % (for ν = 0.49, σy = 200 MPa not at all): the knee and the first
+maximum only to 0.66–2.49 %: the knee and the first
 contacts sit at slightly different ρ on each mesh. So the rate difference is an uncertainty of the
 dataset, not a correction to it.
 
@@ -411,7 +443,8 @@ for the cases whose n = 24 run over 480 T₁ has finished:
 | ν 0.4, σy 200 | 0.90 % | 0.77 % (0.33 %) | 14 %, ≤ 0.19 % | none | 0.87 % (0.09 %) |
 
 The plain band misses 14–27 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
-covers every row.
+covers every row. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
+correction raises it: another sign that the maxima are contact events, not a smooth rate effect.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
 15,30,60 --damping XI`) the largest change for ν = 0.3 / 0.49 is 1.41 % / 3.75 % at ξ = 0.01,
@@ -481,7 +514,7 @@ def rate_overview(tables):
     def percent(*values):
         return "–".join(dict.fromkeys(f"{100 * v:.2f}" for v in values)) + " %"
 
-    return (f"Over ρ ∈ [0.78, 0.98] in the {len(stats)} cases, the undoubled difference has a median of "
+    return (f"Over ρ ∈ [0.78, 0.98] in the {len(stats)} cases, the difference itself has a median of "
             f"{percent(min(medians), max(medians))} and a maximum of at most {percent(worst)} ({label}, at "
             f"ρ = {where:.3f}); `force_x_rate_error` has a median of {percent(min(bands), max(bands))} and a "
             f"maximum of at most {percent(max(band_max))} (per case in the convergence tables at the end of "
@@ -500,10 +533,12 @@ def write_readme(index, report, rate_sentence, spacing):
               "`<case>.csv`: the history at the finest level run (column n of the table below); "
               "`convergence_<case>.csv`: force_x, area_x, tributary_area_x and equivalent_radius at "
               "n = 12, 16, 24 (`<q>_n12` …), the Richardson value `<q>_extrapolated`, the observed "
-              "order `<q>_order` (NaN where the three levels are not monotone) and the error estimate "
-              "`<q>_error` = |q(24) − q*|/|q*| (2|q(24) − q(16)|/|q(24)| where the order is NaN); "
-              "where only n = 12 and 16 are finished, `convergence_<case>.csv` holds the two levels and "
-              "`<q>_difference` = |q(16) − q(12)|/|q(16)| instead (no Richardson value); both also hold "
+              "order `<q>_order` (NaN where the three levels are not monotone or the order falls outside "
+              "[0.5, 6]) and the error estimate `<q>_error` = |q(24) − q*|/|q*| (where the order is NaN: "
+              "q* = q(24) and the error 2|q(24) − q(16)|/|q(24)|), and the same for `force_x_smoothed`, "
+              "the force averaged over 11 rows; where only two levels are finished, "
+              "`convergence_<case>.csv` holds them and `<q>_difference` = |q(fine) − q(coarse)|/|q(fine)| "
+              "instead (no Richardson value); both also hold "
               f"`force_x_n{RATE_LEVEL}_P{RATE_PERIODS}` and `force_x_rate_error` (Loading rate, above); "
               f"`index.csv`: this table (the slow runs as cases `<case>_P{RATE_PERIODS}`).", "",
               area_revision_note(report), "",
@@ -521,7 +556,7 @@ def write_readme(index, report, rate_sentence, spacing):
 
 
 def convergence_table(runs, nu, sy):
-    """Report lines and the columns of ``convergence_<case>.csv`` (which it writes) for one case:
+    """Report lines and the columns of ``convergence_<case>.csv`` for one case:
     Richardson over the three levels, or :func:`two_level_table` while a level is unfinished."""
     case = case_name(nu, sy)
     histories = {}
@@ -545,7 +580,6 @@ def convergence_table(runs, nu, sy):
         table[f"{name}_extrapolated"], table[f"{name}_order"], table[f"{name}_error"] = fits.T
     table.update(slow_run_columns(runs, case, histories, rho))
     rate = table.get("force_x_rate_error", np.full(rho.shape, np.nan))
-    write_csv(DATA / f"convergence_{case}.csv", table)
     out = [f"\n{case}: Richardson from n = {LEVELS} (error = |f(n=24) − f*|/|f*|; F̃: force averaged over 11 rows; "
            f"rate: loading-rate error, n = {RATE_LEVEL} over {LOADING_PERIODS} against {RATE_PERIODS} T₁; "
            f"the levels' rows agree in ρ to {deviation:.1e})"]
@@ -588,18 +622,19 @@ def rate_summary(rho, table):
     band = table["force_x_rate_error"][inside]
     return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, {LOADING_PERIODS} T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
             f"median {np.median(change):.2%}, max {change.max():.2%} at ρ = {rho[inside][np.argmax(change)]:.3f}, "
-            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as the uncertainty ({RATE_SAFETY:g} × max over {RATE_BAND_ROWS} rows): "
+            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as the uncertainty ({RATE_SAFETY * rate_extrapolation(LOADING_PERIODS, RATE_PERIODS):g} × max over {RATE_BAND_ROWS} rows): "
             f"median {np.median(band):.2%}"]
 
 
 def check_same_rows(case, histories, fraction=0.01):
-    """Largest difference in ρ between the levels' rows of ``case``; ValueError if it exceeds
+    """Largest spread in ρ of the levels' rows of ``case`` (max − min over the levels, row by row);
+    ValueError if it exceeds
     ``fraction`` of the median row spacing (rows are written at the step nearest to their time,
     so they differ by up to one step's wall travel, and the time step differs between levels)."""
     rows = [h["relative_position_x"] for h in histories.values()]
     if any(r.shape != rows[0].shape for r in rows):
         raise ValueError(f"{case}: the mesh levels have different numbers of rows (--outputs)")
-    deviation = max(np.max(np.abs(r - rows[0])) for r in rows)
+    deviation = float(np.max(np.ptp(np.stack(rows), axis=0)))
     allowed = fraction * np.median(np.abs(np.diff(rows[0])))
     if deviation > allowed:
         raise ValueError(f"{case}: the mesh levels' rows differ by up to {deviation:.1e} in ρ, more than "
@@ -608,7 +643,7 @@ def check_same_rows(case, histories, fraction=0.01):
 
 
 def two_level_table(runs, case, histories):
-    """Where only two levels are finished: ``convergence_<case>.csv`` with both levels and the
+    """Where only two levels are finished: the columns of ``convergence_<case>.csv``, both levels and the
     relative difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)| (no Richardson value).
     Returns the report lines and those columns (None where fewer than two levels are finished)."""
     out = [f"\n{case}: levels {sorted(histories)} finished; Richardson needs {LEVELS}"]
@@ -623,7 +658,6 @@ def two_level_table(runs, case, histories):
         with np.errstate(invalid="ignore", divide="ignore"):
             table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
     table.update(slow_run_columns(runs, case, histories, rho))
-    write_csv(DATA / f"convergence_{case}.csv", table)
     out.append(f"  ρ      F{coarse} [N]   F{fine} [N]   |ΔF|/F   A{fine} [mm²]  |ΔA|/A")
     for target in TABLE_RHO:
         i = int(np.argmin(np.abs(rho - target)))
