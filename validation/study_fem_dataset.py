@@ -64,7 +64,8 @@ At n = 16 (``python validation/study_fem_rate.py --n 16 --cases NU:SY --periods 
 --correct-from 12``, all eight cases; table in the data README) the change from 30 to 480 T₁
 leaves the undoubled n = 12 band at 12–24 % of the rows, by up to 0.75 %, and twice the band at
 one row in two cases (at most 0.44 %) and at 6 % of the rows of ν = 0.49, σy = 200 MPa (at most
-0.12 %)."""
+0.12 %); at n = 24 (``--n 24``, the cases finished so far) twice the band covers every row. The
+dataset's band (:func:`rate_columns`) also carries :func:`rate_extrapolation`."""
 
 
 def slow_case(case, periods=RATE_PERIODS):
