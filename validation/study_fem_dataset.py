@@ -64,7 +64,8 @@ At n = 16 (``python validation/study_fem_rate.py --n 16 --cases NU:SY --periods 
 --correct-from 12``, all eight cases; table in the data README) the change from 30 to 480 T₁
 leaves the undoubled n = 12 band at 12–24 % of the rows, by up to 0.75 %, and twice the band at
 one row in two cases (at most 0.44 %) and at 6 % of the rows of ν = 0.49, σy = 200 MPa (at most
-0.12 %); at n = 24 (``--n 24``, the cases finished so far) twice the band covers every row. The
+0.12 %); at n = 24 (``--n 24``, the cases finished so far) twice the band covers every row but 2 %
+of the rows of ν = 0.45, σy = 100 MPa (at most 0.27 %). The
 dataset's band (:func:`rate_columns`) also carries :func:`rate_extrapolation`."""
 
 
@@ -442,9 +443,10 @@ for the cases whose n = 24 run over 480 T₁ has finished:
 | ν 0.3, σy 200 | 0.89 % | 0.72 % (0.31 %) | 17 %, ≤ 0.18 % | none | 0.88 % (0.08 %) |
 | ν 0.4, σy 100 | 2.20 % | 2.27 % (0.65 %) | 24 %, ≤ 0.26 % | none | 1.12 % (0.15 %) |
 | ν 0.4, σy 200 | 0.90 % | 0.77 % (0.33 %) | 14 %, ≤ 0.19 % | none | 0.87 % (0.09 %) |
+| ν 0.45, σy 100 | 2.87 % | 3.35 % (0.63 %) | 33 %, ≤ 0.77 % | 2 % of rows, ≤ 0.27 % | 1.79 % (0.14 %) |
 
-The plain band misses 14–27 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
-covers every row. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
+The plain band misses 14–33 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
+covers every row but 2 % of the rows of ν = 0.45, σy = 100 MPa, by at most 0.27 %. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
 correction raises it: another sign that the maxima are contact events, not a smooth rate effect.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
