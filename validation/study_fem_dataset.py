@@ -446,7 +446,8 @@ for the cases whose n = 24 run over 480 T₁ has finished:
 | ν 0.45, σy 100 | 2.87 % | 3.35 % (0.63 %) | 33 %, ≤ 0.77 % | 2 % of rows, ≤ 0.27 % | 1.79 % (0.14 %) |
 
 The plain band misses 14–33 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
-covers every row but 2 % of the rows of ν = 0.45, σy = 100 MPa, by at most 0.27 %. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
+covers every row but three of ν = 0.45, σy = 100 MPa (2 %, at ρ = 0.78–0.80, past the knee), by
+at most 0.27 %. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
 correction raises it: another sign that the maxima are contact events, not a smooth rate effect.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
