@@ -444,6 +444,7 @@ for the cases whose n = 24 run over 480 T₁ has finished:
 | ν 0.4, σy 100 | 2.20 % | 2.27 % (0.65 %) | 24 %, ≤ 0.26 % | none | 1.12 % (0.15 %) |
 | ν 0.4, σy 200 | 0.90 % | 0.77 % (0.33 %) | 14 %, ≤ 0.19 % | none | 0.87 % (0.09 %) |
 | ν 0.45, σy 100 | 2.87 % | 3.35 % (0.63 %) | 33 %, ≤ 0.77 % | 2 % of rows, ≤ 0.27 % | 1.79 % (0.14 %) |
+| ν 0.45, σy 200 | 1.38 % | 1.31 % (0.34 %) | 15 %, ≤ 0.19 % | none | 1.36 % (0.10 %) |
 
 The plain band misses 14–33 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
 covers every row but three of ν = 0.45, σy = 100 MPa (2 %, at ρ = 0.78–0.80, past the knee), by
