@@ -19,9 +19,9 @@ from densecontact.io import atomic_write_text
 from .candidates import CANDIDATES
 from .candidates import candidate as candidate_named
 from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, TRAINING
-from .study_fem_dataset import LOADING_PERIODS, RATE_LEVEL, RATE_PERIODS, RATE_SAFETY, rate_extrapolation
+from .study_fem_dataset import LOADING_PERIODS, RATE_BAND_FACTOR, RATE_LEVEL, RATE_PERIODS, RATE_SAFETY
 
-RATE_EXTRAPOLATION = rate_extrapolation(LOADING_PERIODS, RATE_PERIODS)
+RATE_EXTRAPOLATION = RATE_BAND_FACTOR / RATE_SAFETY
 
 GOAL_MEDIAN, GOAL_MAX = 0.05, 0.10
 BASELINES = tuple(c.name for c in CANDIDATES if c.kind == "baseline")
@@ -448,7 +448,7 @@ def rate_limit(result):
     medians = [r["fem_rate_error_median"] for r in rows]
     worst = max(rows, key=lambda r: r["fem_rate_error_max"])
     return (f"The FEM reference is loaded over {LOADING_PERIODS} T₁ (doubling that changes the wall force by less "
-            f"than 0.5 % at n = {RATE_LEVEL}). Its remaining loading-rate error, estimated as {RATE_EXTRAPOLATION * RATE_SAFETY:g} times the "
+            f"than 0.5 % at n = {RATE_LEVEL}). Its remaining loading-rate error, estimated as {RATE_BAND_FACTOR:g} times the "
             f"largest difference within ±2 rows (±0.002 in ρ) from runs over {RATE_PERIODS} T₁ (n = {RATE_LEVEL}), is a "
             f"median {_pct(min(medians))}–{_pct(max(medians))} per case and at most "
             f"{_pct(worst['fem_rate_error_max'])} ({worst['label']}). It is part of the FEM uncertainty above "

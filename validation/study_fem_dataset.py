@@ -181,6 +181,10 @@ def rate_extrapolation(periods, slow_periods):
     return slow_periods / (slow_periods - periods)
 
 
+RATE_BAND_FACTOR = RATE_SAFETY * rate_extrapolation(LOADING_PERIODS, RATE_PERIODS)
+"""Factor of the dataset's loading-rate band on the widened n = 12 change (:func:`rate_columns`)."""
+
+
 def rate_error(rho, force, slow_rho, slow_force, window=RATE_BAND_ROWS, safety=RATE_SAFETY):
     """Loading-rate change of a force curve: ``safety`` × |F − F_slow|/F_slow, widened to a band.
 
@@ -627,7 +631,7 @@ def rate_summary(rho, table):
     band = table["force_x_rate_error"][inside]
     return [f"  loading-rate error ρ ∈ [0.78, 0.98], |F(n={RATE_LEVEL}, {LOADING_PERIODS} T₁) − F(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
             f"median {np.median(change):.2%}, max {change.max():.2%} at ρ = {rho[inside][np.argmax(change)]:.3f}, "
-            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as the uncertainty ({RATE_SAFETY * rate_extrapolation(LOADING_PERIODS, RATE_PERIODS):g} × max over {RATE_BAND_ROWS} rows): "
+            f"{np.mean(change > 0.005):.0%} of rows > 0.5 %; as the uncertainty ({RATE_BAND_FACTOR:g} × max over {RATE_BAND_ROWS} rows): "
             f"median {np.median(band):.2%}"]
 
 
