@@ -140,3 +140,35 @@ def test_rate_extrapolation_recovers_the_quasi_static_limit_of_a_first_order_cha
     assert np.all(columns[f"force_x_n12_P{slow_periods:g}"] == force(slow_periods))
     with pytest.raises(ValueError, match="slow_periods must exceed periods"):
         rate_extrapolation(slow_periods, periods)
+
+
+def test_rigid_plastic_offset_by_level_recovers_a_known_offset_per_level(tmp_path):
+    """Synthetic convergence tables: every elastoplastic case F̄/σy = g(r̄) at each level, the
+    rigid-plastic run (1 + c_n) g(r̄); the offset at level n must be c_n exactly (up to the CSV's
+    nine digits), with R_eq differing per case and level."""
+    from validation.cases import HYDROSTATIC_CASES, RADIUS
+    from validation.fem_data import discrete_radius_scale
+    from validation.hydrostatic_comparison import RIGID_PLASTIC, rigid_plastic_offset_by_level
+    from validation.study_fem_dataset import write_csv
+
+    rho = np.linspace(1.0, 0.78, 221)
+    offsets = {12: 0.12, 16: 0.08, 24: 0.05}
+
+    def table(yield_stress, factor, shrink):
+        columns = {"relative_position_x": rho}
+        for n, c in offsets.items():
+            radius = RADIUS * (1.0 - shrink * (1.0 - rho))  # R_eq (unscaled) shrinks with the load
+            r_bar = rho * RADIUS / (discrete_radius_scale(n) * radius)
+            scaled_force = np.exp(3.0 * (1.0 - r_bar)) * (1.0 + c * factor)
+            columns[f"force_x_n{n}"] = scaled_force * yield_stress * (discrete_radius_scale(n) * radius) ** 2
+            columns[f"equivalent_radius_n{n}"] = radius
+        return columns
+
+    for k, case in enumerate(HYDROSTATIC_CASES):
+        write_csv(tmp_path / f"convergence_{case.name}.csv", table(case.yield_stress, 0.0, 0.01 * k))
+    assert rigid_plastic_offset_by_level(tmp_path) == {}  # no rigid-plastic table yet
+    write_csv(tmp_path / f"convergence_{RIGID_PLASTIC[0]}.csv", table(RIGID_PLASTIC[1].yield_stress, 1.0, 0.0))
+    found = rigid_plastic_offset_by_level(tmp_path)
+    assert list(found) == [12, 16, 24]
+    for n, c in offsets.items():
+        assert found[n] == pytest.approx(c, abs=1e-6)

@@ -32,8 +32,8 @@ from dem_contact import hydrostatic
 
 from .calibration import calibrate, law_force, relative_errors, CaseErrors
 from .candidates import CANDIDATES
-from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, TRAINING, Case
-from .fem_data import convergence, dataset_curve
+from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, RADIUS, TRAINING, Case
+from .fem_data import convergence, dataset_curve, discrete_radius_scale
 from .plotting import LAW_STYLES, case_style, pyplot, save
 from .pressure_model import proposed_master_curve
 
@@ -135,13 +135,51 @@ def rigid_plastic_offset(curves, rigid, grid=None):
     """Median over 0.82 ≤ r̄ ≤ 0.98 of F̄_rp/mean(F̄_ep) − 1: the E/σy = 1000 curve against the eight cases."""
     if rigid is None:
         return float("nan")
-    grid = np.linspace(0.82, 0.98, 81) if grid is None else grid
     curve, case = rigid
-    scaled = lambda c, k: np.interp(grid, np.sort(c.r_bar), (c.force / c.equivalent_radius**2 / k.yield_stress)[np.argsort(c.r_bar)])
-    elastoplastic = [scaled(curves[k.name], k) for k in HYDROSTATIC_CASES if k.name in curves]
+    elastoplastic = [_curve(curves[k.name], k.yield_stress) for k in HYDROSTATIC_CASES if k.name in curves]
+    return _offset(_curve(curve, case.yield_stress), elastoplastic, grid)
+
+
+def _curve(curve, yield_stress):
+    return curve.r_bar, curve.force, curve.equivalent_radius, yield_stress
+
+
+def rigid_plastic_offset_by_level(data_dir, grid=None):
+    """{n: :func:`rigid_plastic_offset` of mesh level n} for every level that the convergence tables
+    of the rigid-plastic run and of all eight cases hold, each curve at that level ({} without them).
+
+    The offset's trend with n tells a discretisation error from a physical one: the rigid-plastic
+    run's hourglass energy is a far larger share of its internal energy than in the eight cases."""
+    rigid_table = convergence(RIGID_PLASTIC[0], data_dir)
+    tables = [(convergence(k.name, data_dir), k.yield_stress) for k in HYDROSTATIC_CASES]
+    if rigid_table is None or any(table is None for table, _ in tables):
+        return {}
+    levels = sorted(int(key[len("force_x_n"):]) for key in rigid_table
+                    if key.startswith("force_x_n") and key[len("force_x_n"):].isdigit())
+    levels = [n for n in levels if all(f"force_x_n{n}" in table for table, _ in tables)]
+    return {n: _offset(_level_curve(rigid_table, n, RIGID_PLASTIC[1].yield_stress),
+                       [_level_curve(table, n, sy) for table, sy in tables], grid) for n in levels}
+
+
+def _level_curve(table, n, yield_stress):
+    """(r̄, F, R_eq, σy) of level n of a convergence table, R_eq scaled by the mesh's radius scale
+    as :meth:`FemCurve.from_history` does."""
+    radius = discrete_radius_scale(n) * table[f"equivalent_radius_n{n}"]
+    return table["relative_position_x"] * RADIUS / radius, table[f"force_x_n{n}"], radius, yield_stress
+
+
+def _offset(rigid, elastoplastic, grid=None):
+    """Median over ``grid`` (default 0.82 ≤ r̄ ≤ 0.98) of F̄_rp/mean(F̄_ep) − 1, F̄ = F/(σy R_eq²);
+    each curve is (r̄, F, R_eq, σy)."""
     if not elastoplastic:
         return float("nan")
-    return float(np.median(scaled(curve, case) / np.mean(elastoplastic, axis=0) - 1.0))
+    grid = np.linspace(0.82, 0.98, 81) if grid is None else grid
+
+    def scaled(r_bar, force, radius, yield_stress):
+        order = np.argsort(r_bar)
+        return np.interp(grid, r_bar[order], (force / radius**2 / yield_stress)[order])
+
+    return float(np.median(scaled(*rigid) / np.mean([scaled(*c) for c in elastoplastic], axis=0) - 1.0))
 
 
 def collapse_spread(curves, r_bar_grid=None):
@@ -417,5 +455,6 @@ def compare(curves, out_dir, data_dir, candidates=CANDIDATES, log=print):
     sources = {name: curve.source for name, curve in curves.items()}
     collapse = collapse_spread(curves)
     collapse["rigid_plastic_offset"] = rigid_plastic_offset(curves, None if rigid is None else (rigid, RIGID_PLASTIC[1]))
+    collapse["rigid_plastic_offset_by_level"] = rigid_plastic_offset_by_level(data_dir)
     return HydrostaticResult(calibrations, rows, collapse, figures, sources,
                              pressure_profile(curves))

@@ -237,6 +237,16 @@ def hydrostatic_section(context, report_dir):
                   "r̄ range): the R_eq reduction collapses the elastoplastic cases onto one curve, but "
                   + ("not quite onto the rigid-plastic one; a law calibrated on rigid-plastic data would need that "
                      "offset." if abs(offset) > 0.05 else "onto the rigid-plastic one within 5 %."))
+    by_level = collapse.get("rigid_plastic_offset_by_level", {})
+    if len(by_level) > 1:
+        sizes = [abs(v) for v in by_level.values()]
+        shrinks = all(fine < coarse for coarse, fine in zip(sizes, sizes[1:]))
+        rigid_text += (" With every curve at one mesh level the offset is "
+                       + ", ".join(f"{_pct(v)} at n = {n}" for n, v in by_level.items())
+                       + (": it shrinks as the mesh is refined, so part of it is discretisation error (the "
+                          "rigid-plastic run's hourglass energy is a much larger share of its internal energy than "
+                          "in the eight cases; data README)." if shrinks else
+                          ": it does not shrink steadily as the mesh is refined."))
     profile = "; ".join(f"D = {d:g}: {m:.2f} ({lo:.2f}–{hi:.2f})" for d, (m, lo, hi) in result.pressure_profile.items())
     alpha3 = [r["median"] for r in _rows_for(result, "Model A+G (α=3, β=1)", HELD_OUT)]
     alpha3 = f"{_pct(min(alpha3), 0)}–{_pct(max(alpha3), 0)}" if alpha3 else "n/a"

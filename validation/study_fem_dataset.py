@@ -3,9 +3,9 @@
 Cases (E = 10 GPa, R_p0 = 0.5 mm): the paper's eight hydrostatic cases ν ∈ {0.3, 0.4, 0.45, 0.49}
 × σy ∈ {100, 200} MPa to ρ = 0.78 at n = 12, 16 and 24 (m = round(2n/3)); triaxial paths (closed
 die 1:0:0, 1:0.5:0.5, 1:1:0.5) for ν = 0.3, σy = 100 MPa; a rigid-plastic check with E/σy = 1000
-(σy = 10 MPa), hydrostatic and between two plates. Every run is loaded over ``LOADING_PERIODS``
-= 480 T₁; per hydrostatic case a slow run at n = 12 over ``RATE_PERIODS`` = 960 T₁ measures the
-dataset's remaining loading-rate error.
+(σy = 10 MPa), hydrostatic at n = 12, 16, 24 and between two plates. Every run is loaded over
+``LOADING_PERIODS`` = 480 T₁; per hydrostatic case a slow run at n = 12 over ``RATE_PERIODS`` =
+960 T₁ measures the dataset's remaining loading-rate error.
 
 ``commands`` prints one ``python -m fem_reference …`` line per run (run them with ``nice -n 15``;
 each is resumable with ``--resume DIR``). ``extract`` reads the finished runs and
@@ -17,7 +17,8 @@ each is resumable with ``--resume DIR``). ``extract`` reads the finished runs an
   (:func:`rate_error`: n = 12 over 480 T₁ against n = 12 over 960 T₁);
 - writes ``validation/data/fem/``: one CSV per case at the finest level available (every second
   history row, Δρ = 0.001), ``convergence_<case>.csv`` (the levels, f*, p and error at every ρ),
-  and ``index.csv`` (file, case, level, command, wall time, steps).
+  and ``index.csv`` (file, case, level, command, wall time, steps, the warnings of the run's end
+  checks in ``outcome.json``).
 
     python validation/study_fem_dataset.py commands [--runs /work/runs/fem480]
     python validation/study_fem_dataset.py extract  [--runs /work/runs/fem480]
@@ -44,6 +45,10 @@ HYDROSTATIC = [(nu, sy) for nu in (0.3, 0.4, 0.45, 0.49) for sy in (100, 200)]
 TRIAXIAL = {"closed_die": "1,0,0", "1-0.5-0.5": "1,0.5,0.5", "1-1-0.5": "1,1,0.5"}
 QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
 PLATES = "rigid_plastic_plates_nu0.30_sy10"
+RIGID_PLASTIC = "rigid_plastic_hydrostatic_nu0.30_sy10"
+"""The E/σy = 1000 hydrostatic case, run at every level of ``LEVELS`` like the eight cases: its
+hourglass energy is a larger share (10–25 % of the internal energy at n = 16), so its mesh error
+must be measured too."""
 SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
 RUNS = "/work/runs/fem480"
 """Where the runs are (default of ``--runs``; the commands in ``index.csv`` name that directory)."""
@@ -95,8 +100,9 @@ def plan():
         runs.append((f"triaxial_{name}_nu0.30_sy100", 16,
                      f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 --to {to} "
                      f"--loading-periods {LOADING_PERIODS}"))
-    runs.append(("rigid_plastic_hydrostatic_nu0.30_sy10", 16,
-                 f"hydrostatic --nu 0.3 --yield-stress 10e6 --n 16 --to 0.78 --loading-periods {LOADING_PERIODS}"))
+    for n in LEVELS:
+        runs.append((RIGID_PLASTIC, n, f"hydrostatic --nu 0.3 --yield-stress 10e6 --n {n} --to 0.78 "
+                     f"--loading-periods {LOADING_PERIODS}"))
     runs.append((PLATES, 24,  # n = 24: the contact patch is small at first
                  f"triaxial --rates 0,0,1 --start 2,2,1 --nu 0.3 --yield-stress 10e6 --n 24 --to 0.9 "
                  f"--loading-periods {LOADING_PERIODS}"))
@@ -247,7 +253,8 @@ def extract(runs):
         check_loading_time(directory, arguments)
         outcome = json.loads((directory / "outcome.json").read_text())
         index.append({"case": case, "n": n, "command": command(runs, case, n, arguments),
-                      "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"]})
+                      "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"],
+                      "warnings": "; ".join(outcome.get("warnings", []))})
     finest, written = {}, {}
     slow = slow_cases()
     for entry in index:
@@ -257,8 +264,8 @@ def extract(runs):
         entry["file"] = f"{case}.csv"
         written[case] = rows_every(io.read_history(Path(runs) / f"{case}_n{entry['n']}"))
     report, tables = [], {}
-    for nu, sy in HYDROSTATIC:
-        lines, tables[(nu, sy)] = convergence_table(runs, nu, sy)
+    for case in [case_name(nu, sy) for nu, sy in HYDROSTATIC] + [RIGID_PLASTIC]:
+        lines, tables[case] = convergence_table(runs, case)
         report += lines
     report += triaxial_summary(runs)
     report += rigid_plastic_summary(runs)
@@ -269,11 +276,11 @@ def extract(runs):
         stale.unlink()
     for case, entry in finest.items():
         write_csv(DATA / entry["file"], written[case])
-    for (nu, sy), table in tables.items():
+    for case, table in tables.items():
         if table is not None:
-            write_csv(DATA / f"convergence_{case_name(nu, sy)}.csv", table)
+            write_csv(DATA / f"convergence_{case}.csv", table)
     with open(DATA / "index.csv", "w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds", "steps", "command"])
+        writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds", "steps", "warnings", "command"])
         writer.writeheader()
         for entry in index:
             writer.writerow({"file": entry.get("file", ""), **entry})
@@ -316,6 +323,20 @@ Conventions the comparison with the contact law needs:
 - `relative_density` = V_h/(w_x w_y w_z) (mesh volume over cell; exactly 1 when the cell is filled);
   `nominal_relative_density` = V_p0/(8 w_x w_y w_z).
 - `average_stress_xx` = −2 force_x w_x / V (Eq. S-2, tension positive); `pressure` = −tr σ/3 (S-3).
+
+## Hourglass energy
+
+The hourglass stiffness is elastic (`fem_reference.hourglass_moduli`: the EAS-derived moduli from
+μ and ν), so in an element that flows plastically it resists the non-uniform part of the
+deformation more than the material would. Its share of the work is in every CSV
+(`hourglass_to_internal`) and, per case and level, in the convergence tables at the end
+(`hourglass/internal energy`). In the eight cases it halves from n = 12 to n = 24, where it is
+2–3 % at ρ = 0.98 and at most 1.6 % from ρ = 0.95 on. In the rigid-plastic check (E/σy = 1000:
+the flow stress is small against the elastic moduli) it is 25 % at ρ = 0.98 and 9–13 % from
+ρ = 0.95 to the knee at n = 16; between two plates it is 28 % and 18 % at a/R = 0.09 and 0.15,
+where p/σy = 3.8 and 3.6 exceed Tabor's 2.8–3. The rigid-plastic hydrostatic run is therefore
+run at n = 12, 16 and 24 like the eight cases (its convergence table below), and the validation
+reports the rigid-plastic offset of the R_eq collapse at each level.
 
 ## Loading rate
 
@@ -504,9 +525,11 @@ def row_spacing(histories):
 
 def rate_overview(tables):
     """The README's sentence on the dataset's loading-rate error, from the convergence ``tables``
-    ({(nu, sigma_y): the columns of ``convergence_<case>.csv``, or None where none was written})."""
+    ({case: the columns of ``convergence_<case>.csv``, or None where none was written}; the
+    eight hydrostatic cases only, the others have no slow run)."""
     stats = []
-    for (nu, sy), table in tables.items():
+    for nu, sy in HYDROSTATIC:
+        table = tables.get(case_name(nu, sy))
         if table is None or "force_x_rate_error" not in table:
             continue
         rho = table["relative_position_x"]
@@ -555,19 +578,20 @@ def write_readme(index, report, rate_sentence, spacing):
               "then the files with `python validation/study_fem_dataset.py extract`, which also prints "
               "the convergence tables. Wall times are on the shared 2-core machine (other jobs running, "
               "niced, one numba thread), so they overstate the cost on a quiet machine.", "",
-              "| file | case | n | wall time [min] | steps | command |", "|---|---|---|---|---|---|"]
+              "| file | case | n | wall time [min] | steps | warnings of the run's end checks | command |",
+              "|---|---|---|---|---|---|---|"]
     for entry in index:
         lines.append(f"| {entry.get('file', '(level of convergence_…)')} | {entry['case']} | {entry['n']} | "
-                     f"{entry['wall_time_seconds'] / 60:.1f} | {entry['steps']} | `{entry['command']}` |")
+                     f"{entry['wall_time_seconds'] / 60:.1f} | {entry['steps']} | {entry['warnings'] or 'none'} | "
+                     f"`{entry['command']}` |")
     lines += ["", "## Convergence and checks (as printed by `python validation/study_fem_dataset.py extract`)",
               "", "```"] + report + ["```"]
     (DATA / "README.md").write_text("\n".join(lines) + "\n")
 
 
-def convergence_table(runs, nu, sy):
-    """Report lines and the columns of ``convergence_<case>.csv`` for one case:
+def convergence_table(runs, case):
+    """Report lines and the columns of ``convergence_<case>.csv`` for one hydrostatic case:
     Richardson over the three levels, or :func:`two_level_table` while a level is unfinished."""
-    case = case_name(nu, sy)
     histories = {}
     for n in LEVELS:
         directory = Path(runs) / f"{case}_n{n}"
@@ -602,6 +626,7 @@ def convergence_table(runs, nu, sy):
               f"{table['area_x_order'][i]:4.2f}  {table['area_x_error'][i]:6.2%}   "
               f"{table['equivalent_radius_error'][i]:.1e}")
     out += rate_summary(rho, table)
+    out.append(hourglass_summary(histories))
     for low, high in ((0.78, 0.98), (0.78, 0.95)):
         inside = (rho >= low) & (rho <= high)
         for name in ("force_x", "force_x_smoothed", "area_x"):
@@ -610,6 +635,17 @@ def convergence_table(runs, nu, sy):
                   f"{np.nanmedian(table[f'{name}_order'][inside]):.2f} "
                   f"({np.isnan(table[f'{name}_order'][inside]).mean():.0%} of rows not monotone)")
     return out, table
+
+
+def hourglass_summary(histories):
+    """One line: the hourglass energy over the internal energy at ρ = 0.98 and its maximum over
+    ρ ∈ [0.78, 0.95], per level (the stabilisation's share of the work, which refinement lowers)."""
+    cells = []
+    for n, h in histories.items():
+        rho, share = h["relative_position_x"], h["hourglass_to_internal"]
+        inside = (rho >= 0.78) & (rho <= 0.95)
+        cells.append(f"n = {n}: {share[np.argmin(np.abs(rho - 0.98))]:.1%}, {share[inside].max():.1%}")
+    return "  hourglass/internal energy at ρ = 0.98 and max over ρ ∈ [0.78, 0.95]: " + "; ".join(cells)
 
 
 def slow_run_columns(runs, case, histories, rho):
@@ -678,7 +714,7 @@ def two_level_table(runs, case, histories):
         difference = table[f"{name}_difference"][inside]
         out.append(f"  |{name}(n={fine}) − {name}(n={coarse})|/{name} over ρ ∈ [0.78, 0.98]: "
                    f"median {np.nanmedian(difference):.2%}, max {np.nanmax(difference):.2%}")
-    return out + rate_summary(rho, table), table
+    return out + rate_summary(rho, table) + [hourglass_summary(histories)], table
 
 
 def moving_average(values, window=SMOOTHING_ROWS):
@@ -770,22 +806,26 @@ def rigid_plastic_summary(runs, yield_stress=10e6):
         radius = h["equivalent_radius"][0]
         contact = np.sqrt(h["area_z"] / np.pi) / radius
         out.append("\nrigid-plastic check, two plates, E/σy = 1000 (n = 24): Tabor plateau p/σy ≈ 2.8–3")
-        out.append("  a/R     δ/R      p/σy (interpolated A)   p/σy (tributary A)")
+        out.append("  a/R     δ/R      p/σy (interpolated A)   p/σy (tributary A)   hourglass/internal energy")
         for target in (0.05, 0.1, 0.15, 0.2, 0.3, 0.4):
             i = int(np.argmin(np.abs(contact - target)))
             out.append(f"  {contact[i]:.3f}   {1 - h['relative_position_z'][i]:.4f}   "
                   f"{h['force_z'][i] / h['area_z'][i] / yield_stress:8.3f}               "
-                  f"{h['force_z'][i] / h['tributary_area_z'][i] / yield_stress:8.3f}")
-    hydro = Path(runs) / "rigid_plastic_hydrostatic_nu0.30_sy10_n16"
-    if finished(hydro):
-        h = io.read_history(hydro)
-        out.append("\nrigid-plastic check, hydrostatic, E/σy = 1000 (n = 16)")
-        out.append("  ρ       r̄       F̄/σy = F/(R_eq² σy)   p/σy")
+                  f"{h['force_z'][i] / h['tributary_area_z'][i] / yield_stress:8.3f}             "
+                  f"{h['hourglass_to_internal'][i]:8.1%}")
+    levels = {n: io.read_history(Path(runs) / f"{RIGID_PLASTIC}_n{n}") for n in LEVELS
+              if finished(Path(runs) / f"{RIGID_PLASTIC}_n{n}")}
+    if levels:
+        out.append("\nrigid-plastic check, hydrostatic, E/σy = 1000, at each finished level: F̄/σy = F/(R_eq² σy), "
+                   "p/σy and the hourglass energy over the internal energy")
+        out.append("  ρ     " + "".join(f"   F̄/σy n={n:<2d}  p/σy    hg/IE" for n in levels))
         for target in TABLE_RHO:
-            i = int(np.argmin(np.abs(h["relative_position_x"] - target)))
-            out.append(f"  {h['relative_position_x'][i]:.3f}   {h['scaled_position_x'][i]:.4f}   "
-                  f"{h['force_x'][i] / h['equivalent_radius'][i] ** 2 / yield_stress:10.4f}          "
-                  f"{h['force_x'][i] / h['area_x'][i] / yield_stress:.3f}")
+            cells = []
+            for h in levels.values():
+                i = int(np.argmin(np.abs(h["relative_position_x"] - target)))
+                cells.append(f"   {h['force_x'][i] / h['equivalent_radius'][i] ** 2 / yield_stress:10.4f}  "
+                             f"{h['force_x'][i] / h['area_x'][i] / yield_stress:6.3f}  {h['hourglass_to_internal'][i]:6.1%}")
+            out.append(f"  {target:.3f}" + "".join(cells))
     return out
 
 
