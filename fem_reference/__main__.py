@@ -39,6 +39,8 @@ def _scene_options(parser):
     parser.add_argument("--hold-periods", type=float, default=0.0, help="damped hold after loading [T1] (0)")
     parser.add_argument("--outputs", type=int, default=440, help="history rows after t = 0 (440)")
     parser.add_argument("--stabilisation", default="gamma", help="hourglass vectors: gamma or h")
+    parser.add_argument("--hourglass-scale", type=float, default=1.0,
+                        help="factor on the hourglass moduli, a diagnostic (1)")
     parser.add_argument("--time-step-safety", type=float, default=0.85, help="Δt / (L_e/c_d) (0.85)")
     parser.add_argument("--frames", type=int, default=0, help="number of .vtu frames (0)")
     parser.add_argument("--out", required=True, help="run directory")
@@ -72,7 +74,7 @@ def _build(args):
     options = dict(
         loading_periods=args.loading_periods, damping=args.damping, hold_periods=args.hold_periods,
         outputs=args.outputs, stabilisation=args.stabilisation, time_step_safety=args.time_step_safety,
-        start=_triple("start", args.start), ramp_periods=args.ramp_periods,
+        start=_triple("start", args.start), ramp_periods=args.ramp_periods, hourglass_scale=args.hourglass_scale,
     )
     if args.scene == "hydrostatic":
         return hydrostatic(material, mesh, to=args.to, **options)

@@ -102,9 +102,13 @@ class Solid:
         The material of every element.
     stabilisation : {"gamma", "h"}
         Hourglass stabilisation vectors (see :class:`ElementReference`).
+    hourglass_scale : float
+        Factor on the hourglass moduli, in (0, 1] (1: the EAS-derived stiffness). The moduli are
+        elastic, so where elements flow plastically they resist the non-uniform deformation more
+        than the material would; softening them measures how much of a result that is.
     """
 
-    def __init__(self, mesh, material, stabilisation="gamma"):
+    def __init__(self, mesh, material, stabilisation="gamma", hourglass_scale=1.0):
         self.mesh = mesh
         self.material = material
         self.reference = ElementReference(mesh.points, mesh.cells, stabilisation)
@@ -112,7 +116,8 @@ class Solid:
         self._material_parameters = np.array(
             [material.shear_modulus, material.bulk_modulus, material.kernel_yield_stress]
         )
-        self._hourglass_moduli = hourglass_moduli(material)
+        self.hourglass_scale = checks.in_range("hourglass_scale", hourglass_scale, 0.0, 1.0, high_open=False)
+        self._hourglass_moduli = self.hourglass_scale * hourglass_moduli(material)
         self.element_forces = np.zeros((mesh.n_elements, 8, 3))
         self.element_energies = np.zeros((mesh.n_elements, 3))
         self.node_offsets, self.node_slots = _node_to_slots(self.reference.cells, mesh.n_nodes)

@@ -122,8 +122,9 @@ class Scene:
         less than ``loading_periods``.
     outputs : int
         History rows after the first (evenly spaced in time, hence in wall position while loading).
-    stabilisation, time_step_safety
-        Passed to :class:`Simulation`.
+    stabilisation, time_step_safety, hourglass_scale
+        Passed to :class:`Simulation` (``hourglass_scale`` is recorded in ``run.json`` only when it
+        is not 1, so the records of earlier runs stay valid).
     kind : {"hydrostatic", "triaxial"}
         Name recorded in ``run.json``.
     """
@@ -132,6 +133,7 @@ class Scene:
         self, material, mesh, rates, to, loading_periods=DEFAULT_LOADING_PERIODS,
         damping=DEFAULT_DAMPING, hold_periods=0.0, outputs=440, stabilisation="gamma",
         time_step_safety=0.85, kind="triaxial", start=1.0, ramp_periods=DEFAULT_RAMP_PERIODS,
+        hourglass_scale=1.0,
     ):
         if not isinstance(material, Material):
             raise ValueError(f"material must be a Material, got {type(material).__name__}")
@@ -153,6 +155,7 @@ class Scene:
         self.outputs = checks.integer("outputs", outputs, low=1)
         self.stabilisation = stabilisation
         self.time_step_safety = time_step_safety
+        self.hourglass_scale = checks.in_range("hourglass_scale", hourglass_scale, 0.0, 1.0, high_open=False)
         self.period = material.fundamental_period(mesh.radius)
         radius, duration = mesh.radius, self.loading_periods * self.period
         ramp = self.ramp_periods * self.period
@@ -184,7 +187,7 @@ class Scene:
             "loading_time": self.loading_periods * self.period,
             "initial_volume_discrete": 8.0 * self.mesh.volume(),
             "volume_normalisation": (4.0 * math.pi * self.mesh.radius**3 / 3.0) / (8.0 * self.mesh.volume()),
-        }
+        } | ({} if self.hourglass_scale == 1.0 else {"hourglass_scale": self.hourglass_scale})
 
     def record(self, frames=0):
         """The ``parameters`` of ``run.json`` for a run with ``frames`` frames (as read back from JSON)."""
@@ -200,7 +203,7 @@ class Scene:
             material, mesh, p["rates"], p["to"], loading_periods=p["loading_periods"],
             damping=p["damping"], hold_periods=p["hold_periods"], outputs=p["outputs"],
             stabilisation=p["stabilisation"], time_step_safety=p["time_step_safety"], kind=p["kind"],
-            start=p["start"], ramp_periods=p["ramp_periods"],
+            start=p["start"], ramp_periods=p["ramp_periods"], hourglass_scale=p.get("hourglass_scale", 1.0),
         )
 
     @classmethod
@@ -213,7 +216,7 @@ class Scene:
         """A fresh :class:`Simulation` of the scene."""
         return Simulation(
             self.mesh, self.material, self.walls, stabilisation=self.stabilisation,
-            time_step_safety=self.time_step_safety,
+            time_step_safety=self.time_step_safety, hourglass_scale=self.hourglass_scale,
         )
 
     # -- running --------------------------------------------------------------------------------

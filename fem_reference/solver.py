@@ -132,6 +132,8 @@ class Simulation:
         Reese's h (the paper's variant).
     time_step_safety : float
         Δt as a fraction of min(V_e/A_max,e)/c_d, in (0, 1].
+    hourglass_scale : float
+        Factor on the hourglass moduli (see :class:`Solid`; 1 by default).
     initial_velocity : array_like (n_nodes, 3), optional
         Initial nodal velocities [m/s] (zero on roller dofs); default at rest.
 
@@ -149,14 +151,14 @@ class Simulation:
 
     def __init__(
         self, mesh, material, walls, stabilisation="gamma", time_step_safety=0.85,
-        initial_velocity=None,
+        initial_velocity=None, hourglass_scale=1.0,
     ):
         if not isinstance(walls, WallSchedule):
             raise ValueError(f"walls must be a WallSchedule, got {type(walls).__name__}")
         self.time_step_safety = checks.in_range(
             "time_step_safety", time_step_safety, 0.0, 1.0, high_open=False
         )
-        self.solid = Solid(mesh, material, stabilisation)
+        self.solid = Solid(mesh, material, stabilisation, hourglass_scale)
         self.mesh, self.material, self.walls = mesh, material, walls
         reach = mesh.points.max(axis=0)
         if np.any(walls.start < reach * (1.0 - 1e-12)):

@@ -148,3 +148,23 @@ def test_homogeneous_deformation_gives_equal_stress_and_no_hourglass_energy_on_t
     density = solid.element_energies[:, 0] / solid.reference.volumes
     assert np.ptp(density) < 1e-10 * density.mean()
     assert solid.element_energies[:, 1].max() < 1e-12 * solid.element_energies[:, 0].max()
+
+
+def test_hourglass_scale_scales_the_hourglass_energy_and_leaves_the_mean_strain_part():
+    """Solid(hourglass_scale=s): an hourglass pattern's energy times s, a homogeneous field's unchanged;
+    s outside (0, 1] is refused."""
+    X = distorted_element(5)
+    hourglass = np.zeros((8, 3))
+    hourglass[:, 1] = 1e-9 * HOURGLASS_VECTORS[2]
+    linear = 1e-3 * X @ np.array([[1.0, 0.2, 0.0], [0.0, -0.5, 0.1], [0.3, 0.0, 0.4]])
+    full, soft = single(X, PLASTIC), Solid(HexMesh(X, np.arange(8)[None, :]), PLASTIC, hourglass_scale=0.25)
+    for u in (hourglass, linear):
+        full.internal_forces(u)
+        soft.internal_forces(u)
+        assert soft.element_energies[0, 0] == pytest.approx(full.element_energies[0, 0], rel=1e-12)
+        assert soft.element_energies[0, 1] == pytest.approx(0.25 * full.element_energies[0, 1], rel=1e-12, abs=1e-30)
+        if u is hourglass:
+            assert full.element_energies[0, 1] > 1e3 * abs(full.element_energies[0, 0])
+    for bad in (0.0, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="hourglass_scale"):
+            Solid(HexMesh(X, np.arange(8)[None, :]), PLASTIC, hourglass_scale=bad)

@@ -188,6 +188,17 @@ def test_bad_scene_input_is_refused():
     with pytest.raises(ValueError, match="resume=True needs"):
         hydrostatic(PLASTIC, mesh).run(resume=True)
     assert isinstance(Scene.from_parameters(hydrostatic(PLASTIC, mesh).parameters()), Scene)
+    with pytest.raises(ValueError, match="hourglass_scale must be in"):
+        hydrostatic(PLASTIC, mesh, hourglass_scale=2.0)
+
+
+def test_hourglass_scale_is_recorded_only_when_it_is_not_one():
+    """Earlier runs' run.json has no hourglass_scale: the default record must stay the same."""
+    mesh = octant_mesh(radius=R, n=2, m=1)
+    assert "hourglass_scale" not in hydrostatic(PLASTIC, mesh).parameters()
+    soft = hydrostatic(PLASTIC, mesh, hourglass_scale=0.5)
+    assert soft.parameters()["hourglass_scale"] == 0.5
+    assert Scene.from_parameters(soft.parameters()).simulation().solid.hourglass_scale == 0.5
 
 
 def test_scene_walls_start_at_rest_and_join_the_constant_rate_smoothly():

@@ -36,6 +36,7 @@ from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, RADIUS, TRA
 from .fem_data import convergence, dataset_curve, discrete_radius_scale
 from .plotting import LAW_STYLES, case_style, pyplot, save
 from .pressure_model import proposed_master_curve
+from .study_fem_dataset import richardson
 
 RIGID_PLASTIC = ("rigid_plastic_hydrostatic_nu0.30_sy10", Case(0.3, 10e6))
 """The dataset's E/σy = 1000 hydrostatic run: the rigid-plastic limit of the R_eq collapse."""
@@ -455,6 +456,8 @@ def compare(curves, out_dir, data_dir, candidates=CANDIDATES, log=print):
     sources = {name: curve.source for name, curve in curves.items()}
     collapse = collapse_spread(curves)
     collapse["rigid_plastic_offset"] = rigid_plastic_offset(curves, None if rigid is None else (rigid, RIGID_PLASTIC[1]))
-    collapse["rigid_plastic_offset_by_level"] = rigid_plastic_offset_by_level(data_dir)
+    by_level = collapse["rigid_plastic_offset_by_level"] = rigid_plastic_offset_by_level(data_dir)
+    if len(by_level) == 3:  # (offset*, observed order) of the three levels (order NaN: not monotone)
+        collapse["rigid_plastic_offset_extrapolated"] = richardson(*by_level.values(), h=tuple(1 / n for n in by_level))[:2]
     return HydrostaticResult(calibrations, rows, collapse, figures, sources,
                              pressure_profile(curves))

@@ -247,6 +247,10 @@ def hydrostatic_section(context, report_dir):
                           "rigid-plastic run's hourglass energy is a much larger share of its internal energy than "
                           "in the eight cases; data README)." if shrinks else
                           ": it does not shrink steadily as the mesh is refined."))
+    if "rigid_plastic_offset_extrapolated" in collapse:
+        value, order = collapse["rigid_plastic_offset_extrapolated"]
+        rigid_text += (f" Extrapolated from the three levels (Richardson, observed order {order:.2f}) it is {_pct(value)}."
+                       if np.isfinite(order) else " The three levels are not monotone, so it is not extrapolated.")
     profile = "; ".join(f"D = {d:g}: {m:.2f} ({lo:.2f}–{hi:.2f})" for d, (m, lo, hi) in result.pressure_profile.items())
     alpha3 = [r["median"] for r in _rows_for(result, "Model A+G (α=3, β=1)", HELD_OUT)]
     alpha3 = f"{_pct(min(alpha3), 0)}–{_pct(max(alpha3), 0)}" if alpha3 else "n/a"
