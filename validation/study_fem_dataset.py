@@ -334,9 +334,14 @@ deformation more than the material would. Its share of the work is in every CSV
 2–3 % at ρ = 0.98 and at most 1.6 % from ρ = 0.95 on. In the rigid-plastic check (E/σy = 1000:
 the flow stress is small against the elastic moduli) it is 25 % at ρ = 0.98 and 9–13 % from
 ρ = 0.95 to the knee at n = 16; between two plates it is 28 % and 18 % at a/R = 0.09 and 0.15,
-where p/σy = 3.8 and 3.6 exceed Tabor's 2.8–3. The rigid-plastic hydrostatic run is therefore
-run at n = 12, 16 and 24 like the eight cases (its convergence table below), and the validation
-reports the rigid-plastic offset of the R_eq collapse at each level.
+where p/σy = 3.8 and 3.6 exceed Tabor's 2.8–3. `python validation/study_fem_hourglass.py --n 8,12`
+(hydrostatic, ν = 0.3, loading over 120 T₁, the hourglass moduli × s with `hourglass_scale`)
+measures what that costs: halving the moduli lowers the force of σy = 100 MPa by a median
+2.2 % at n = 8 and 0.6 % at n = 12 over ρ ∈ [0.82, 0.98], that of σy = 10 MPa by 9.7 % and
+5.2 %, and the latter's offset above the former from 30.8 % to 21.4 % (n = 8) and from 17.6 % to
+12.3 % (n = 12). The rigid-plastic hydrostatic run is therefore run at n = 12, 16 and 24 like the
+eight cases (its convergence table below), and the validation reports the rigid-plastic offset
+of the R_eq collapse at each level.
 
 ## Loading rate
 
