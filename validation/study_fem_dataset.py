@@ -330,10 +330,11 @@ The hourglass stiffness is elastic (`fem_reference.hourglass_moduli`: the EAS-de
 μ and ν), so in an element that flows plastically it resists the non-uniform part of the
 deformation more than the material would. Its share of the work is in every CSV
 (`hourglass_to_internal`) and, per case and level, in the convergence tables at the end
-(`hourglass/internal energy`). In the eight cases it halves from n = 12 to n = 24, where it is
-2–3 % at ρ = 0.98 and at most 1.6 % from ρ = 0.95 on. In the rigid-plastic check (E/σy = 1000:
-the flow stress is small against the elastic moduli) it is 25 % at ρ = 0.98 and 9–13 % from
-ρ = 0.95 to the knee at n = 16; between two plates it is 28 % and 18 % at a/R = 0.09 and 0.15,
+(`hourglass/internal energy`). In the eight cases it falls from 6–9 % at ρ = 0.98 (and at most
+3–6 % from ρ = 0.95 on) at n = 12 to 2–3 % (at most 1.6 %) at n = 24. In the rigid-plastic check
+(E/σy = 1000: the flow stress is small against the elastic moduli) it is 33 % at ρ = 0.98 (at
+most 22 % from ρ = 0.95 on) at n = 12 and 25 % (15 %) at n = 16; between two plates (n = 24) it
+is 28 % and 18 % at a/R = 0.09 and 0.15,
 where p/σy = 3.8 and 3.6 exceed Tabor's 2.8–3. `python validation/study_fem_hourglass.py --n 8,12`
 (hydrostatic, ν = 0.3, loading over 120 T₁, the hourglass moduli × s with `hourglass_scale`)
 measures what that costs: halving the moduli lowers the force of σy = 100 MPa by a median
