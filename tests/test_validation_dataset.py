@@ -2,7 +2,8 @@
 loading-rate error band (``validation/study_fem_dataset.py``); the loading-rate comparison over
 three walls (``validation/study_fem_rate.py``); that a finished run is reused only for its own
 scene (``validation.fem_data.run_scene``); and the checks ``extract`` makes before it compares
-mesh levels (rows at the same ρ, the planned loading time)."""
+mesh levels (rows at the same ρ, the planned loading time); the rigid-plastic offset per mesh
+level; and the ``--full`` mode's rebuilt reference files."""
 
 import math
 
@@ -172,3 +173,22 @@ def test_rigid_plastic_offset_by_level_recovers_a_known_offset_per_level(tmp_pat
     assert list(found) == [12, 16, 24]
     for n, c in offsets.items():
         assert found[n] == pytest.approx(c, abs=1e-6)
+
+
+@pytest.mark.filterwarnings("ignore::fem_reference.quality.QualityWarning")  # 6 T₁ on 2–4 elements: not quasi-static
+def test_full_mode_reference_data_has_the_rigid_plastic_run_at_every_level(tmp_path):
+    """``--full`` rebuilds the dataset's files: the rigid-plastic run at each hydrostatic level, the
+    finest as its CSV, and its convergence table (tiny meshes and a short loading here)."""
+    from validation.fem_data import read_csv_columns, read_index
+    from validation.fem_reference_data import write_reference_data
+    from validation.pipeline import Mode
+
+    mode = Mode("test", (2, 3, 4), 2, 2, "quick", False, 6.0)
+    out = write_reference_data({}, tmp_path / "data", mode, tmp_path / "runs", log=lambda *_: None)
+    stem = "rigid_plastic_hydrostatic_nu0.30_sy10"
+    rows = [row for row in read_index(out) if row["case"] == stem]
+    assert [row["n"] for row in rows] == [2, 3, 4] and [bool(row["file"]) for row in rows] == [False, False, True]
+    table = read_csv_columns(out / f"convergence_{stem}.csv")
+    finest = read_csv_columns(out / f"{stem}.csv")
+    assert {f"force_x_n{n}" for n in (2, 3, 4)} <= set(table)
+    np.testing.assert_allclose(table["force_x_n4"], finest["force_x"][: len(table["force_x_n4"])], rtol=1e-8)

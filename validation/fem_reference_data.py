@@ -5,7 +5,8 @@ From the hydrostatic runs at three mesh levels it writes, into its own directory
 finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error at
 every row, by that script's :func:`richardson`, and the loading-rate error of the n = 12 level
 against a slow run over twice the mode's loading time made here, by its :func:`rate_error`), the triaxial
-paths and the rigid-plastic hydrostatic check, all over the mode's loading time (the dataset's
+paths and the rigid-plastic hydrostatic check (at the three levels too, with its convergence
+table), all over the mode's loading time (the dataset's
 ``LOADING_PERIODS`` in ``--full``), and ``index.csv`` (case, level, file, wall time). The
 comparison stages then read this directory exactly as they read the committed one.
 """
@@ -89,11 +90,16 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
         _write_columns(out_dir / f"{stem}.csv", history)
         index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
         log(f"  triaxial {path} n={n} done")
-    rigid = quick_hydrostatic(Case(0.3, 10e6), n, Path(runs_dir) / f"rigid_plastic_n{n}",
-                              loading_periods=mode.loading_periods)
-    stem = "rigid_plastic_hydrostatic_nu0.30_sy10"
-    _write_columns(out_dir / f"{stem}.csv", rigid.history)
-    index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": rigid.wall_time})
+    stem = "rigid_plastic_hydrostatic_nu0.30_sy10"  # at every hydrostatic level: its hourglass share is large
+    rigid = {m: quick_hydrostatic(Case(0.3, 10e6), m, Path(runs_dir) / f"rigid_plastic_n{m}",
+                                  loading_periods=mode.loading_periods) for m in mode.hydrostatic_levels}
+    finest = rigid[max(rigid)]
+    _write_columns(out_dir / f"{stem}.csv", finest.history)
+    index += [{"case": stem, "n": m, "file": f"{stem}.csv" if curve is finest else "", "wall_time_seconds": curve.wall_time}
+              for m, curve in sorted(rigid.items())]
+    if len(rigid) >= 3:
+        _write_columns(out_dir / f"convergence_{stem}.csv", convergence_columns(rigid))
+    log(f"  rigid-plastic hydrostatic n={sorted(rigid)} done")
     with open(out_dir / "index.csv", "w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds"])
         writer.writeheader()
