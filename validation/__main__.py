@@ -1,7 +1,7 @@
 """The main job: ``python -m validation`` writes ``validation/REPORT.md`` and its figures.
 
     python -m validation                  # quick: coarse octants, small packings, committed dataset
-    python -m validation --full           # paper resolution, hours; resumable (rerun to continue)
+    python -m validation --full           # paper resolution, ~30 h of single-thread FEM; resumable
     python -m validation --work DIR       # keep (and reuse) the runs in DIR
     python -m validation --report PATH    # write the report elsewhere (figures beside it in report/)
 """

@@ -464,7 +464,7 @@ def rate_limit(result):
     return (f"The FEM reference is loaded over {LOADING_PERIODS} T₁ (doubling that changes the wall force by less "
             f"than 0.5 % at n = {RATE_LEVEL}). Its remaining loading-rate error, estimated as {RATE_BAND_FACTOR:g} times the "
             f"largest difference within ±2 rows (±0.002 in ρ) from runs over {RATE_PERIODS} T₁ (n = {RATE_LEVEL}), is a "
-            f"median {_pct(min(medians))}–{_pct(max(medians))} per case and at most "
+            f"median {_pct(min(medians), 2)}–{_pct(max(medians), 2)} per case and at most "
             f"{_pct(worst['fem_rate_error_max'])} ({worst['label']}). It is part of the FEM uncertainty above "
             "(validation/data/fem/README.md, Loading rate).")
 

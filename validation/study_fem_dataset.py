@@ -47,7 +47,7 @@ QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
 PLATES = "rigid_plastic_plates_nu0.30_sy10"
 RIGID_PLASTIC = "rigid_plastic_hydrostatic_nu0.30_sy10"
 """The E/σy = 1000 hydrostatic case, run at every level of ``LEVELS`` like the eight cases: its
-hourglass energy is a larger share (10–25 % of the internal energy at n = 16), so its mesh error
+hourglass energy is a larger share (8–15 % of the internal energy at n = 24), so its mesh error
 must be measured too."""
 SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
 RUNS = "/work/runs/fem480"
@@ -69,8 +69,8 @@ At n = 16 (``python validation/study_fem_rate.py --n 16 --cases NU:SY --periods 
 --correct-from 12``, all eight cases; table in the data README) the change from 30 to 480 T₁
 leaves the undoubled n = 12 band at 12–24 % of the rows, by up to 0.75 %, and twice the band at
 one row in two cases (at most 0.44 %) and at 6 % of the rows of ν = 0.49, σy = 200 MPa (at most
-0.12 %); at n = 24 (``--n 24``, the cases finished so far) twice the band covers every row but 2 %
-of the rows of ν = 0.45, σy = 100 MPa (at most 0.27 %). The
+0.12 %); at n = 24 (``--n 24``) twice the band covers every row but 2 % of the rows of ν = 0.45,
+σy = 100 MPa (at most 0.27 %) and 6 % of those of both ν = 0.49 cases (at most 0.40 %). The
 dataset's band (:func:`rate_columns`) also carries :func:`rate_extrapolation`."""
 
 
@@ -331,10 +331,10 @@ The hourglass stiffness is elastic (`fem_reference.hourglass_moduli`: the EAS-de
 deformation more than the material would. Its share of the work is in every CSV
 (`hourglass_to_internal`) and, per case and level, in the convergence tables at the end
 (`hourglass/internal energy`). In the eight cases it falls from 6–9 % at ρ = 0.98 (and at most
-3–6 % from ρ = 0.95 on) at n = 12 to 2–3 % (at most 1.6 %) at n = 24. In the rigid-plastic check
+3–6 % from ρ = 0.95 on) at n = 12 to 2–3 % (at most 1.7 %) at n = 24. In the rigid-plastic check
 (E/σy = 1000: the flow stress is small against the elastic moduli) it is 33 % at ρ = 0.98 (at
-most 22 % from ρ = 0.95 on) at n = 12 and 25 % (15 %) at n = 16; between two plates (n = 24) it
-is 28 % and 18 % at a/R = 0.09 and 0.15,
+most 22 % from ρ = 0.95 on) at n = 12, 25 % (15 %) at n = 16 and 15 % (8 %) at n = 24, about
+halving as n doubles; between two plates (n = 24) it is 28 % and 18 % at a/R = 0.09 and 0.15,
 where p/σy = 3.8 and 3.6 exceed Tabor's 2.8–3. `python validation/study_fem_hourglass.py --n 8,12`
 (hydrostatic, ν = 0.3, loading over 120 T₁, the hourglass moduli × s with `hourglass_scale`)
 measures what that costs: halving the moduli lowers the force of σy = 100 MPa by a median
@@ -465,8 +465,7 @@ maximum only to 0.66–2.49 %: the knee and the first
 contacts sit at slightly different ρ on each mesh. So the rate difference is an uncertainty of the
 dataset, not a correction to it.
 
-At n = 24 the same comparison (`--n 24 --cases NU:SY --periods 30,480 --correct-from 12`) gives,
-for the cases whose n = 24 run over 480 T₁ has finished:
+At n = 24 the same comparison (`--n 24 --cases NU:SY --periods 30,480 --correct-from 12`) gives:
 
 | case (σy in MPa) | max change n = 12 | n = 24 (median) | n = 24 outside the band | outside 2 × the band | corrected: max (median) |
 |---|---|---|---|---|---|
@@ -476,10 +475,14 @@ for the cases whose n = 24 run over 480 T₁ has finished:
 | ν 0.4, σy 200 | 0.90 % | 0.77 % (0.33 %) | 14 %, ≤ 0.19 % | none | 0.87 % (0.09 %) |
 | ν 0.45, σy 100 | 2.87 % | 3.35 % (0.63 %) | 33 %, ≤ 0.77 % | 2 % of rows, ≤ 0.27 % | 1.79 % (0.14 %) |
 | ν 0.45, σy 200 | 1.38 % | 1.31 % (0.34 %) | 15 %, ≤ 0.19 % | none | 1.36 % (0.10 %) |
+| ν 0.49, σy 100 | 4.80 % | 6.88 % (0.64 %) | 21 %, ≤ 1.97 % | 6 % of rows, ≤ 0.40 % | 7.92 % (0.22 %) |
+| ν 0.49, σy 200 | 2.96 % | 3.19 % (0.34 %) | 21 %, ≤ 0.61 % | 6 % of rows, ≤ 0.31 % | 1.61 % (0.13 %) |
 
 The plain band misses 14–33 % of the n = 24 rows, as it misses the n = 16 ones; twice the band
 covers every row but three of ν = 0.45, σy = 100 MPa (2 %, at ρ = 0.78–0.80, past the knee), by
-at most 0.27 %. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
+at most 0.27 %, and 6 % of the rows of both ν = 0.49 cases, by at most 0.40 %: for ν = 0.49 at
+n = 24 the factor 2 is slightly short, by less than the median Richardson error (0.7–1.5 %) that
+the FEM uncertainty adds to it. For σy = 200 MPa the largest change at n = 24 is smaller than at n = 12, and the
 correction raises it: another sign that the maxima are contact events, not a smooth rate effect.
 
 Damping does not help. With plain mass-proportional damping (n = 8, 30 → 60 T₁, `--n 8 --periods
