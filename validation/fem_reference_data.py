@@ -59,24 +59,29 @@ def slow_run_columns(curve, name, runs_dir, rows, loading_periods):
                         periods=loading_periods, slow_periods=2 * loading_periods)
 
 
+def _write_levels(out_dir, name, by_level, index):
+    """Write ``<name>.csv`` from the finest of ``by_level`` (level -> FemCurve), append one index row
+    per level, and return the convergence columns (None below three levels)."""
+    finest = by_level[max(by_level)]
+    _write_columns(out_dir / f"{name}.csv", finest.history)
+    index += [{"case": name, "n": n, "file": f"{name}.csv" if curve is finest else "", "wall_time_seconds": curve.wall_time}
+              for n, curve in sorted(by_level.items())]
+    return convergence_columns(by_level) if len(by_level) >= 3 else None
+
+
 def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
     from fem_reference.scenes import DEFAULT_LOADING_PERIODS
 
-    from .study_fem_dataset import RATE_LEVEL
+    from .study_fem_dataset import RATE_LEVEL, RIGID_PLASTIC
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     index = []
     for name, levels in curves.items():
         by_level = {c.n: c for c in levels if c.n in mode.hydrostatic_levels}
-        finest = by_level[max(by_level)]
-        _write_columns(out_dir / f"{name}.csv", finest.history)
-        for n, curve in sorted(by_level.items()):
-            index.append({"case": name, "n": n, "file": f"{name}.csv" if curve is finest else "",
-                          "wall_time_seconds": curve.wall_time})
-        if len(by_level) >= 3:
-            table = convergence_columns(by_level)
+        table = _write_levels(out_dir, name, by_level, index)
+        if table is not None:
             if RATE_LEVEL in by_level:
                 periods = DEFAULT_LOADING_PERIODS if mode.loading_periods is None else mode.loading_periods
                 table.update(slow_run_columns(by_level[RATE_LEVEL], name, runs_dir,
@@ -90,15 +95,12 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
         _write_columns(out_dir / f"{stem}.csv", history)
         index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
         log(f"  triaxial {path} n={n} done")
-    stem = "rigid_plastic_hydrostatic_nu0.30_sy10"  # at every hydrostatic level: its hourglass share is large
+    # at every hydrostatic level: its hourglass share is large
     rigid = {m: quick_hydrostatic(Case(0.3, 10e6), m, Path(runs_dir) / f"rigid_plastic_n{m}",
                                   loading_periods=mode.loading_periods) for m in mode.hydrostatic_levels}
-    finest = rigid[max(rigid)]
-    _write_columns(out_dir / f"{stem}.csv", finest.history)
-    index += [{"case": stem, "n": m, "file": f"{stem}.csv" if curve is finest else "", "wall_time_seconds": curve.wall_time}
-              for m, curve in sorted(rigid.items())]
-    if len(rigid) >= 3:
-        _write_columns(out_dir / f"convergence_{stem}.csv", convergence_columns(rigid))
+    table = _write_levels(out_dir, RIGID_PLASTIC, rigid, index)
+    if table is not None:
+        _write_columns(out_dir / f"convergence_{RIGID_PLASTIC}.csv", table)
     log(f"  rigid-plastic hydrostatic n={sorted(rigid)} done")
     with open(out_dir / "index.csv", "w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds"])
