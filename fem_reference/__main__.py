@@ -81,6 +81,11 @@ def _build(args):
     return triaxial(material, mesh, _triple("rates", args.rates), to=args.to, **options)
 
 
+def scene_from_arguments(argv):
+    """The scene a command line of this CLI builds (``argv`` without ``--out``: a list of words)."""
+    return _build(_parser().parse_args([*argv, "--out", "unused"]))
+
+
 def _interrupt(signum, frame):
     raise KeyboardInterrupt  # a kill (SIGTERM) ends the run like Ctrl-C: the history is saved
 

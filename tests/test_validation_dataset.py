@@ -192,3 +192,59 @@ def test_full_mode_reference_data_has_the_rigid_plastic_run_at_every_level(tmp_p
     finest = read_csv_columns(out / f"{stem}.csv")
     assert {f"force_x_n{n}" for n in (2, 3, 4)} <= set(table)
     np.testing.assert_allclose(table["force_x_n4"], finest["force_x"][: len(table["force_x_n4"])], rtol=1e-8)
+
+
+def test_committed_readme_and_index_are_rebuilt_byte_for_byte_from_the_dataset_files(tmp_path):
+    """``replace`` regenerates the data README from index.csv, its report block and the hydrostatic
+    files: on the committed dataset that must give back the committed README and index exactly."""
+    from validation.study_fem_dataset import (
+        DATA, read_entries, read_rate_sentence_and_spacing, read_report, write_index, write_readme,
+    )
+
+    index = read_entries()
+    write_index(index, tmp_path)
+    write_readme(index, read_report(), *read_rate_sentence_and_spacing(), data=tmp_path)
+    assert (tmp_path / "README.md").read_text() == (DATA / "README.md").read_text()
+    assert (tmp_path / "index.csv").read_text() == (DATA / "index.csv").read_text()
+
+
+def test_splice_report_replaces_one_triaxial_block_and_its_area_line_only():
+    from validation.study_fem_dataset import splice_report, triaxial_block, triaxial_case
+
+    case, other = triaxial_case("closed_die"), triaxial_case("1-1-0.5")
+    rho = np.linspace(1.0, 0.6, 41)
+    history = {f"{kind}_{a}": np.full_like(rho, value) for kind, value in (("force", 7.0), ("area", 2e-7))
+               for a in "xyz"}
+    history.update({name: rho for name in ("relative_position_x", "relative_position_y", "relative_position_z",
+                                           "relative_density", "nominal_relative_density")})
+
+    def block(name, force):
+        return triaxial_block(name, {**history, "force_x": np.full_like(rho, force)})
+
+    def report(force, area_time):
+        lines = ["", "hydrostatic table", "  0.98  1.0"] + block(case, force) + block(other, 7.0)
+        lines += ["", "areas:", f"  {case}_n16   {area_time}  0.0e+00", f"  {other}_n16   04:00:00  0.0e+00"]
+        return "\n".join(lines).split("\n")
+
+    spliced = splice_report(report(7.0, "04:00:00"), case, block(case, 9.0), f"  {case}_n16   05:00:00  0.0e+00")
+    assert spliced == report(9.0, "05:00:00")
+    with pytest.raises(ValueError, match="has no triaxial block"):
+        splice_report(report(7.0, "04:00:00")[:3], case, block(case, 9.0), "")
+
+
+def test_replace_takes_only_the_plans_scene_of_a_triaxial_case(tmp_path):
+    """check_scene compares run.json's scene with the one the plan's command line builds;
+    replace refuses the cases that enter convergence tables."""
+    import json
+
+    from fem_reference.__main__ import scene_from_arguments
+    from validation.study_fem_dataset import check_scene, replace
+
+    arguments = "triaxial --rates 1,0,0 --nu 0.3 --yield-stress 100e6 --n 2 --to 0.9 --loading-periods 960"
+    record = scene_from_arguments(arguments.split()).record()
+    (tmp_path / "run.json").write_text(json.dumps({"parameters": record}))
+    check_scene(tmp_path, arguments)
+    with pytest.raises(ValueError, match="holds another scene than the plan's"):
+        check_scene(tmp_path, arguments.replace("960", "480"))
+    with pytest.raises(ValueError, match="case must be one of"):
+        replace(tmp_path, "hydrostatic_nu0.30_sy100")

@@ -6,9 +6,9 @@ finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, ord
 every row, by that script's :func:`richardson`, and the loading-rate error of the n = 12 level
 against a slow run over twice the mode's loading time made here, by its :func:`rate_error`), the triaxial
 paths and the rigid-plastic hydrostatic check (at the three levels too, with its convergence
-table), all over the mode's loading time (the dataset's
-``LOADING_PERIODS`` in ``--full``), and ``index.csv`` (case, level, file, wall time). The
-comparison stages then read this directory exactly as they read the committed one.
+table), all over the mode's loading time (the dataset's ``LOADING_PERIODS`` in ``--full``; the
+closed die over ``CLOSED_DIE_FACTOR`` times that), and ``index.csv`` (case, level, file, wall
+time). The comparison stages then read this directory exactly as they read the committed one.
 """
 
 import csv
@@ -73,7 +73,7 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
     from fem_reference.scenes import DEFAULT_LOADING_PERIODS
 
-    from .study_fem_dataset import RATE_LEVEL, RIGID_PLASTIC
+    from .study_fem_dataset import RATE_LEVEL, RIGID_PLASTIC, triaxial_case, triaxial_loading_periods
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -89,9 +89,10 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
             _write_columns(out_dir / f"convergence_{name}.csv", table)
     n = mode.triaxial_level
     for path, rates in TRIAXIAL_PATHS.items():
-        stem = f"triaxial_{path}_nu0.30_sy100"
+        stem = triaxial_case(path)
+        periods = None if mode.loading_periods is None else triaxial_loading_periods(path, mode.loading_periods)
         history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(runs_dir) / f"{stem}_n{n}",
-                                 0.6 if path == "closed_die" else 0.78, loading_periods=mode.loading_periods)
+                                 0.6 if path == "closed_die" else 0.78, loading_periods=periods)
         _write_columns(out_dir / f"{stem}.csv", history)
         index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
         log(f"  triaxial {path} n={n} done")

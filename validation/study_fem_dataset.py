@@ -4,8 +4,9 @@ Cases (E = 10 GPa, R_p0 = 0.5 mm): the paper's eight hydrostatic cases ν ∈ {0
 × σy ∈ {100, 200} MPa to ρ = 0.78 at n = 12, 16 and 24 (m = round(2n/3)); triaxial paths (closed
 die 1:0:0, 1:0.5:0.5, 1:1:0.5) for ν = 0.3, σy = 100 MPa; a rigid-plastic check with E/σy = 1000
 (σy = 10 MPa), hydrostatic at n = 12, 16, 24 and between two plates. Every run is loaded over
-``LOADING_PERIODS`` = 480 T₁; per hydrostatic case a slow run at n = 12 over ``RATE_PERIODS`` =
-960 T₁ measures the dataset's remaining loading-rate error.
+``LOADING_PERIODS`` = 480 T₁, the closed die over ``CLOSED_DIE_FACTOR`` × that; per hydrostatic
+case a slow run at n = 12 over ``RATE_PERIODS`` = 960 T₁ measures the dataset's remaining
+loading-rate error.
 
 ``commands`` prints one ``python -m fem_reference …`` line per run (run them with ``nice -n 15``;
 each is resumable with ``--resume DIR``). ``extract`` reads the finished runs and
@@ -20,8 +21,12 @@ each is resumable with ``--resume DIR``). ``extract`` reads the finished runs an
   and ``index.csv`` (file, case, level, command, wall time, steps, the warnings of the run's end
   checks in ``outcome.json``).
 
+``replace --case CASE`` rewrites one triaxial run's files (:func:`replace`), for a run redone when
+the others are not at hand.
+
     python validation/study_fem_dataset.py commands [--runs /work/runs/fem480]
     python validation/study_fem_dataset.py extract  [--runs /work/runs/fem480]
+    python validation/study_fem_dataset.py replace --case triaxial_closed_die_nu0.30_sy100 [--runs …]
 """
 
 import argparse
@@ -54,11 +59,18 @@ RUNS = "/work/runs/fem480"
 """Where the runs are (default of ``--runs``; the commands in ``index.csv`` name that directory)."""
 TABLE_RHO = (0.98, 0.95, 0.90, 0.85, 0.82, 0.81, 0.80, 0.79, 0.78)
 LOADING_PERIODS = 480
-"""Loading time [T₁] of every run of the dataset: from 480 T₁ on, doubling it changes the wall
-force by less than 0.5 % for every hydrostatic case at n = 12 (``validation/study_fem_rate.py``,
-table in the data README)."""
+"""Loading time [T₁] of every run of the dataset but the closed die (``CLOSED_DIE_FACTOR``): from
+480 T₁ on, doubling it changes the wall force by less than 0.5 % for every hydrostatic case at
+n = 12 (``validation/study_fem_rate.py``, table in the data README)."""
 RATE_PERIODS = 2 * LOADING_PERIODS
 """Loading time [T₁] of the slow n = 12 run of each hydrostatic case, which measures the rate error."""
+CLOSED_DIE_FACTOR = 2
+"""The closed die is loaded over ``CLOSED_DIE_FACTOR`` × ``LOADING_PERIODS`` (its wall travels
+0.40 R_p0, the hydrostatic walls 0.22 R_p0): from 480 to 960 T₁ its wall force still changes by
+0.55 % at one row, from 960 to 1920 T₁ by at most 0.20 % (median 0.03 %; ``python
+validation/study_fem_rate.py --n 16 --cases 0.3:100e6 --rates 1,0,0 --to 0.6 --periods
+480,960,1920``)."""
+
 RATE_LEVEL = 12
 RATE_BAND_ROWS = 5
 """Rows (Δρ ≈ 0.001 apart) of the running maximum that widens the loading-rate error to a band:
@@ -97,9 +109,9 @@ def plan():
                          f"--loading-periods {LOADING_PERIODS}"))
     for name, rates in TRIAXIAL.items():
         to = 0.6 if name == "closed_die" else 0.78
-        runs.append((f"triaxial_{name}_nu0.30_sy100", 16,
+        runs.append((triaxial_case(name), 16,
                      f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 --to {to} "
-                     f"--loading-periods {LOADING_PERIODS}"))
+                     f"--loading-periods {triaxial_loading_periods(name)}"))
     for n in LEVELS:
         runs.append((RIGID_PLASTIC, n, f"hydrostatic --nu 0.3 --yield-stress 10e6 --n {n} --to 0.78 "
                      f"--loading-periods {LOADING_PERIODS}"))
@@ -279,14 +291,118 @@ def extract(runs):
     for case, table in tables.items():
         if table is not None:
             write_csv(DATA / f"convergence_{case}.csv", table)
-    with open(DATA / "index.csv", "w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds", "steps", "warnings", "command"])
-        writer.writeheader()
-        for entry in index:
-            writer.writerow({"file": entry.get("file", ""), **entry})
+    write_index(index)
     spacing = row_spacing([rows for case, rows in written.items() if case.startswith("hydrostatic_")])
     write_readme(index, report, rate_overview(tables), spacing)
     print(f"wrote {len(finest)} case files, index.csv and README.md to {DATA}")
+
+
+INDEX_COLUMNS = ("case", "n", "file", "wall_time_seconds", "steps", "warnings", "command")
+
+
+def write_index(index, data=DATA):
+    """``data/index.csv`` from the run entries of :func:`extract` (``file`` empty for a level that is
+    only in a convergence table)."""
+    with open(data / "index.csv", "w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, INDEX_COLUMNS)
+        writer.writeheader()
+        for entry in index:
+            writer.writerow({"file": entry.get("file", ""), **entry})
+
+
+def read_entries(data=DATA):
+    """The run entries of ``data/index.csv`` as :func:`extract` made them (:func:`write_index`)."""
+    from validation.fem_data import read_index
+
+    index = read_index(data)
+    for entry in index:
+        entry["steps"] = int(entry["steps"])
+        if not entry["file"]:
+            del entry["file"]
+    return index
+
+
+def read_report(data=DATA):
+    """The report lines at the end of ``data/README.md`` (:func:`write_readme`), one per line."""
+    lines = (data / "README.md").read_text().split("\n")
+    start = lines.index(REPORT_HEADER) + 3  # the header, a blank line, the opening fence
+    end = len(lines) - 1 - lines[::-1].index("```")
+    return lines[start:end]
+
+
+def read_rate_sentence_and_spacing(data=DATA):
+    """(:func:`rate_overview`, :func:`row_spacing`) of the hydrostatic files in ``data``, as
+    :func:`extract` computed them from the runs."""
+    from validation.fem_data import read_csv_columns
+
+    cases = [case_name(nu, sy) for nu, sy in HYDROSTATIC]
+    tables = {case: read_csv_columns(data / f"convergence_{case}.csv") for case in cases}
+    rows = [read_csv_columns(data / f"{case}.csv") for case in cases]
+    return rate_overview(tables), row_spacing(rows)
+
+
+def splice_report(report, case, block, area_line):
+    """``report`` (lines) with the :func:`triaxial_block` of ``case`` replaced by ``block`` and its
+    line of the area check (:func:`area_check_line`) by ``area_line``; the rest as it was."""
+    lines = "\n".join(report).split("\n")
+    new = "\n".join(block).split("\n")  # a blank line, then the block's header line
+    try:
+        start = lines.index(new[1]) - 1
+        area = next(k for k, line in enumerate(lines) if line.split()[:1] == [f"{case}_n16"])
+    except (ValueError, StopIteration):
+        raise ValueError(f"case={case!r} has no triaxial block and area-check line in the report") from None
+    end = start + 1
+    while end < len(lines) and lines[end]:
+        end += 1
+    lines[area] = area_line
+    return lines[:start] + new + lines[end:]
+
+
+def check_scene(directory, arguments):
+    """ValueError unless the run in ``directory`` is the scene of the plan's command ``arguments``."""
+    from fem_reference.__main__ import scene_from_arguments
+
+    planned = scene_from_arguments(arguments.split()).record()["scene"]
+    if io.read_run_json(directory)["parameters"]["scene"] != planned:
+        raise ValueError(f"{directory} holds another scene than the plan's `{arguments}`")
+
+
+def replace(runs, case, data=DATA):
+    """Rewrite one triaxial run's files in ``data`` from ``runs``, keeping the rest as extracted.
+
+    For a triaxial path whose run changed (the closed die, reloaded over ``CLOSED_DIE_FACTOR`` ×
+    480 T₁) when the other runs are not at hand: checks that ``runs/<case>_n16`` is the plan's scene and
+    finished, then writes ``<case>.csv``, its row of ``index.csv`` and ``README.md`` (regenerated:
+    the run table from ``index.csv``, the loading-rate sentence and row spacing from the
+    hydrostatic files, the report with this run's triaxial block and area-check line replaced).
+    The hydrostatic and rigid-plastic runs enter convergence tables: they need :func:`extract`.
+    """
+    cases = [triaxial_case(name) for name in TRIAXIAL]
+    if case not in cases:
+        raise ValueError(f"case must be one of {cases} (the other runs need extract), got {case!r}")
+    (_, n, arguments), = [entry for entry in plan() if entry[0] == case]
+    directory = Path(runs) / f"{case}_n{n}"
+    if not finished(directory):
+        raise ValueError(f"{directory} holds no finished run")
+    check_loading_time(directory, arguments)
+    check_scene(directory, arguments)
+    outcome = json.loads((directory / "outcome.json").read_text())
+    history = io.read_history(directory)
+    index = read_entries(data)
+    rows = [k for k, entry in enumerate(index) if entry["case"] == case and entry["n"] == n]
+    if len(rows) != 1:
+        raise ValueError(f"{data}/index.csv has {len(rows)} rows of {case} at n = {n}, expected 1")
+    index[rows[0]] = {"case": case, "n": n, "file": f"{case}.csv", "command": command(runs, case, n, arguments),
+                      "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"],
+                      "warnings": "; ".join(outcome.get("warnings", []))}
+    block, area_line = triaxial_block(case, history), area_check_line(directory, surface_edited())
+    report = splice_report(read_report(data), case, block, area_line)
+    rate_sentence, spacing = read_rate_sentence_and_spacing(data)
+    print("\n".join(block + [area_line]))
+    write_csv(data / f"{case}.csv", rows_every(history))
+    write_index(index, data)
+    write_readme(index, report, rate_sentence, spacing, data)
+    print(f"wrote {case}.csv, its row of index.csv and README.md in {data}")
 
 
 README_HEAD = r"""# FEM reference dataset (fem_reference, issue 4)
@@ -297,9 +413,9 @@ neo-Hookean (`quadratic`: p = κ(1 − J), Eq. S-4) with von Mises plasticity on
 stress, no hardening; one-point hexahedra with the EAS-derived hourglass stiffness and the
 Flanagan–Belytschko γ vectors; octant mesh `octant_mesh(n, m = round(2n/3))`. The walls start at
 rest touching the poles, ramp up over 2 T₁ and then move at constant rates; the fastest wall
-reaches `to`·R_p0 after 480 fundamental periods T₁ (from there on, doubling the loading time
-changes the wall force of every hydrostatic case by less than 0.5 % at n = 12: Loading rate,
-below), mass-proportional damping ξ = 0.05 of the fundamental mode.
+reaches `to`·R_p0 after 480 fundamental periods T₁, the closed die's after 960 T₁ (from there
+on, doubling the loading time changes the wall force by less than 0.5 %: Loading rate, below),
+mass-proportional damping ξ = 0.05 of the fundamental mode.
 
 **Every value is for the full particle** (the octant's force and contact area × 4, its volume and
 energies × 8), SI units. Each CSV holds every second history row: rows are evenly spaced in
@@ -408,10 +524,13 @@ changes by a median 2.00 % (max 2.48 %, 94 % of the rows above 0.5 %, its axial 
 the hydrostatic path at n = 16. The closed-die wall travels 0.40 R_p0 in the loading time, the
 hydrostatic walls 0.22 R_p0. From 480 to 960 T₁ the closed die changes by a median 0.06 % and at
 most 0.55 % (at ρ = 0.973, where nodes enter contact; under 1 % of the rows above 0.5 %),
-1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %): the closed die misses the criterion
-by 0.05 % at one row. The triaxial paths have no slow run of their own in the dataset, so the
-validation's triaxial comparison carries no FEM rate uncertainty; the previous dataset loaded them
-over 30 T₁, with the larger error.
+1:0.5:0.5 by 0.02 % (0.24 %) and 1:1:0.5 by 0.02 % (0.33 %). So the closed die is loaded over
+960 T₁ (`CLOSED_DIE_FACTOR` = 2): from 960 to 1920 T₁ (`--periods 480,960,1920`) it changes by a
+median 0.03 % and at most 0.20 % (at ρ = 0.972; KE/IE at most 7.6·10⁻⁶ over 960 T₁). Its file
+was rewritten from the 960 T₁ run with `python validation/study_fem_dataset.py replace --case
+triaxial_closed_die_nu0.30_sy100`, the other files left as extracted. The triaxial paths have no
+slow run of their own in the dataset, so the validation's triaxial comparison carries no FEM rate
+uncertainty; the previous dataset loaded them over 30 T₁, with the larger error.
 
 **The rigid-plastic check changes most.** With E/σy = 1000 (`--n 16 --cases 0.3:10e6 --periods
 30,480,960`) the hydrostatic force changes from 30 to 480 T₁ by a median 5.33 % (max 20.2 % at
@@ -562,8 +681,8 @@ def rate_overview(tables):
             "this file).")
 
 
-def write_readme(index, report, rate_sentence, spacing):
-    """``DATA/README.md``: the head (with the loading-rate sentence and the median row spacing filled
+def write_readme(index, report, rate_sentence, spacing, data=DATA):
+    """``data/README.md``: the head (with the loading-rate sentence and the median row spacing filled
     in), the column documentation, the run index and the ``report`` lines."""
     from fem_reference import COLUMN_DOCS
 
@@ -593,9 +712,11 @@ def write_readme(index, report, rate_sentence, spacing):
         lines.append(f"| {entry.get('file', '(level of convergence_…)')} | {entry['case']} | {entry['n']} | "
                      f"{entry['wall_time_seconds'] / 60:.1f} | {entry['steps']} | {entry['warnings'] or 'none'} | "
                      f"`{entry['command']}` |")
-    lines += ["", "## Convergence and checks (as printed by `python validation/study_fem_dataset.py extract`)",
-              "", "```"] + report + ["```"]
-    (DATA / "README.md").write_text("\n".join(lines) + "\n")
+    lines += ["", REPORT_HEADER, "", "```"] + report + ["```"]
+    (data / "README.md").write_text("\n".join(lines) + "\n")
+
+
+REPORT_HEADER = "## Convergence and checks (as printed by `python validation/study_fem_dataset.py extract`)"
 
 
 def convergence_table(runs, case):
@@ -733,26 +854,40 @@ def moving_average(values, window=SMOOTHING_ROWS):
     return np.convolve(values, kernel, "same") / np.convolve(np.ones_like(values), kernel, "same")
 
 
+def triaxial_case(name):
+    """Case name of the triaxial path ``name`` (a key of ``TRIAXIAL``)."""
+    return f"triaxial_{name}_nu0.30_sy100"
+
+
+def triaxial_loading_periods(name, periods=LOADING_PERIODS):
+    """Loading time [T₁] of the triaxial path ``name`` (a key of ``TRIAXIAL``) in a dataset loaded
+    over ``periods`` T₁: ``CLOSED_DIE_FACTOR`` × ``periods`` for the closed die."""
+    return CLOSED_DIE_FACTOR * periods if name == "closed_die" else periods
+
+
 def triaxial_summary(runs):
     """Forces, areas and densities of the triaxial runs at selected positions of the fastest wall."""
     out = []
     for name in TRIAXIAL:
-        case = f"triaxial_{name}_nu0.30_sy100"
-        directory = Path(runs) / f"{case}_n16"
-        if not finished(directory):
+        directory = Path(runs) / f"{triaxial_case(name)}_n16"
+        if finished(directory):
+            out += triaxial_block(triaxial_case(name), io.read_history(directory))
+    return out
+
+
+def triaxial_block(case, h):
+    """The report lines of one triaxial run (history ``h``) in :func:`triaxial_summary`."""
+    out = [f"\n{case} (n = 16): forces on the x, y, z faces, interpolated areas, densities",
+           "  ρ_x     ρ_y     ρ_z     F_x [N]   F_y [N]   F_z [N]   A_x [mm²] A_y [mm²] A_z [mm²]  D       D0"]
+    rho = h["relative_position_x"]
+    for target in (0.95, 0.9, 0.85, 0.8, 0.78, 0.7, 0.6):
+        if target < rho.min() - 1e-3:
             continue
-        h = io.read_history(directory)
-        out.append(f"\n{case} (n = 16): forces on the x, y, z faces, interpolated areas, densities")
-        out.append("  ρ_x     ρ_y     ρ_z     F_x [N]   F_y [N]   F_z [N]   A_x [mm²] A_y [mm²] A_z [mm²]  D       D0")
-        rho = h["relative_position_x"]
-        for target in (0.95, 0.9, 0.85, 0.8, 0.78, 0.7, 0.6):
-            if target < rho.min() - 1e-3:
-                continue
-            i = int(np.argmin(np.abs(rho - target)))
-            out.append("  " + "  ".join(f"{h[f'relative_position_{a}'][i]:.4f}" for a in "xyz") + "  "
-                       + "  ".join(f"{h[f'force_{a}'][i]:8.2f}" for a in "xyz") + "  "
-                       + "  ".join(f"{h[f'area_{a}'][i] * 1e6:8.4f}" for a in "xyz")
-                       + f"  {h['relative_density'][i]:.4f}  {h['nominal_relative_density'][i]:.4f}")
+        i = int(np.argmin(np.abs(rho - target)))
+        out.append("  " + "  ".join(f"{h[f'relative_position_{a}'][i]:.4f}" for a in "xyz") + "  "
+                   + "  ".join(f"{h[f'force_{a}'][i]:8.2f}" for a in "xyz") + "  "
+                   + "  ".join(f"{h[f'area_{a}'][i] * 1e6:8.4f}" for a in "xyz")
+                   + f"  {h['relative_density'][i]:.4f}  {h['nominal_relative_density'][i]:.4f}")
     return out
 
 
@@ -760,10 +895,7 @@ def area_revision_check(runs):
     """Recompute the final row's contact areas of every finished run from its final checkpoint with
     the current ``fem_reference.surface`` code: the runs started before its last edit used an
     earlier revision, and this shows whether their area columns still agree with it."""
-    from fem_reference import ContactSurface
-    from fem_reference.scenes import Scene
-
-    edited = last_edit(Path(__file__).resolve().parents[1] / "fem_reference" / "surface.py")
+    edited = surface_edited()
     out = ["\ncontact areas of the final row recomputed from the final checkpoint with the current surface.py "
            f"(last edited {_utc(edited)}):",
            "  run                                        started   max |ΔA|/A over the 6 area columns"]
@@ -772,19 +904,34 @@ def area_revision_check(runs):
         directory = Path(runs) / f"{case}_n{n}"
         if case in slow or not finished(directory) or not (directory / "checkpoint.npz").exists():
             continue
-        scene, _ = Scene.from_run(directory)
-        sim = scene.simulation()
-        sim.load_state(io.load_npz(directory / "checkpoint.npz"))
-        surface = ContactSurface(scene.mesh.points, scene.mesh.cells, scene.mesh.radius)
-        areas = np.concatenate(surface.areas(sim.displacement, sim.contact, sim.walls.position(sim.time)))
-        last = io.read_history(directory)
-        stored = np.array([last[f"{kind}_{a}"][-1] for kind in ("area", "tributary_area") for a in "xyz"])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            difference = np.where(stored > 0, np.abs(4.0 * areas - stored) / stored, np.abs(4.0 * areas - stored))
-        started = os.path.getmtime(directory / "run.json")
-        flag = "  (earlier surface.py)" if started < edited else ""
-        out.append(f"  {directory.name:42s} {_utc(started)[11:19]}  {difference.max():.1e}{flag}")
+        out.append(area_check_line(directory, edited))
     return out
+
+
+def surface_edited():
+    """When ``fem_reference/surface.py`` last changed (:func:`last_edit`)."""
+    return last_edit(Path(__file__).resolve().parents[1] / "fem_reference" / "surface.py")
+
+
+def area_check_line(directory, edited):
+    """The line of :func:`area_revision_check` for the finished run in ``directory``: the largest
+    relative difference of its six final-row area columns from those recomputed from its final
+    checkpoint, flagged if the run started before ``edited`` (:func:`surface_edited`)."""
+    from fem_reference import ContactSurface
+    from fem_reference.scenes import Scene
+
+    scene, _ = Scene.from_run(directory)
+    sim = scene.simulation()
+    sim.load_state(io.load_npz(directory / "checkpoint.npz"))
+    surface = ContactSurface(scene.mesh.points, scene.mesh.cells, scene.mesh.radius)
+    areas = np.concatenate(surface.areas(sim.displacement, sim.contact, sim.walls.position(sim.time)))
+    last = io.read_history(directory)
+    stored = np.array([last[f"{kind}_{a}"][-1] for kind in ("area", "tributary_area") for a in "xyz"])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        difference = np.where(stored > 0, np.abs(4.0 * areas - stored) / stored, np.abs(4.0 * areas - stored))
+    started = os.path.getmtime(directory / "run.json")
+    flag = "  (earlier surface.py)" if started < edited else ""
+    return f"  {directory.name:42s} {_utc(started)[11:19]}  {difference.max():.1e}{flag}"
 
 
 def last_edit(path):
@@ -840,12 +987,15 @@ def rigid_plastic_summary(runs, yield_stress=10e6):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("action", choices=("commands", "extract"))
+    parser.add_argument("action", choices=("commands", "extract", "replace"))
     parser.add_argument("--runs", default=RUNS)
+    parser.add_argument("--case", help="replace: the triaxial case whose files to rewrite")
     args = parser.parse_args()
     if args.action == "commands":
         for case, n, arguments in plan():
             print(command(args.runs, case, n, arguments))
+    elif args.action == "replace":
+        replace(args.runs, args.case)
     else:
         print(f"load average {os.getloadavg()}")
         extract(args.runs)
