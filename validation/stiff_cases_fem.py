@@ -17,39 +17,40 @@
 3. A time step above the stable one: the constructor refuses safety > 1, and a step forced to
    2× the estimate (past the check) is caught as a DivergenceError with its step and time.
 
-Runs are kept in ``--runs`` (the dataset's runs are reused when their names match).
+Runs are kept in ``--runs``; a finished run there is reused only if it is the same scene (the
+dataset's ν = 0.49 runs at n = 24 are: ``--runs /work/runs/fem480 --loading-periods 480``).
 
-    nice -n 15 python validation/stiff_cases_fem.py [--n 24 --yield-stress 200e6,100e6 --runs /work/runs/fem]
+    nice -n 15 python validation/stiff_cases_fem.py [--n 24 --yield-stress 200e6,100e6 --runs /work/runs/fem
+                                                      --loading-periods 30]
 """
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
 
-from densecontact import DivergenceError, io
+from densecontact import DivergenceError
 from fem_reference import Material, Simulation, force_smoothness as smoothness, hydrostatic, octant_mesh
+from fem_reference.scenes import DEFAULT_LOADING_PERIODS
+from validation.fem_data import run_scene
 
 RADIUS = 0.5e-3
 
 
-def run(runs, name, material, n, to):
-    directory = Path(runs) / f"{name}_n{n}"
-    outcome = directory / "outcome.json"
-    if outcome.exists() and json.loads(outcome.read_text())["status"] == "finished":
-        return io.read_history(directory)
-    if Path(f"{directory}.claim").exists():  # a dataset worker owns it (runs/fem/worker.sh)
-        raise SystemExit(f"{directory} is being run by the dataset queue; rerun when it has finished")
-    scene = hydrostatic(material, octant_mesh(radius=RADIUS, n=n, m=max(1, round(2 * n / 3))), to=to)
-    return scene.run(out=directory, resume=(directory / "history.csv").exists(), progress=False)
+def run(runs, name, material, n, to, loading_periods=DEFAULT_LOADING_PERIODS):
+    """The history of the hydrostatic scene in ``runs/<name>_n<n>``: run, resumed, or read back if
+    a finished run of this very scene is there (a run of another loading time is refused)."""
+    mesh = octant_mesh(radius=RADIUS, n=n, m=max(1, round(2 * n / 3)))
+    scene = hydrostatic(material, mesh, to=to, loading_periods=loading_periods)
+    return run_scene(scene, Path(runs) / f"{name}_n{n}")[0]
 
 
-def stiff_rows(runs, n, yield_stresses=(200e6, 100e6)):
+def stiff_rows(runs, n, yield_stresses=(200e6, 100e6), loading_periods=DEFAULT_LOADING_PERIODS):
+    print(f"hydrostatic, loaded over {loading_periods:g} T1")
     print("case                          E/σy  hg/IE end  min scaled J  KE/IE max  drop    roughness  F(0.78) [N]  verdict")
     for sy in yield_stresses:
         material = Material(E=10e9, nu=0.49, yield_stress=sy)
-        h = run(runs, f"hydrostatic_nu0.49_sy{sy / 1e6:g}", material, n, 0.78)
+        h = run(runs, f"hydrostatic_nu0.49_sy{sy / 1e6:g}", material, n, 0.78, loading_periods)
         inside = (h["relative_position_x"] >= 0.78) & (h["relative_position_x"] <= 0.98)
         hg, jac = h["hourglass_to_internal"][-1], h["min_scaled_jacobian"].min()
         ke, (drop, rough) = h["kinetic_to_internal"][inside].max(), smoothness(h)
@@ -94,10 +95,12 @@ def main():
     parser.add_argument("--bulk-n", type=int, default=12)
     parser.add_argument("--yield-stress", default="200e6,100e6", help="σy of the ν = 0.49 rows [Pa]")
     parser.add_argument("--runs", default="/work/runs/fem")
+    parser.add_argument("--loading-periods", type=float, default=DEFAULT_LOADING_PERIODS,
+                        help=f"loading time of the ν = 0.49 rows [T1] ({DEFAULT_LOADING_PERIODS:g}; the dataset's: 480)")
     args = parser.parse_args()
     print(f"load average {os.getloadavg()}")
     start = time.perf_counter()
-    stiff_rows(args.runs, args.n, [float(v) for v in args.yield_stress.split(",")])
+    stiff_rows(args.runs, args.n, [float(v) for v in args.yield_stress.split(",")], args.loading_periods)
     bulk_row(args.runs, args.bulk_n)
     time_step_rows()
     print(f"wall time {time.perf_counter() - start:.0f} s; load average {os.getloadavg()}")
