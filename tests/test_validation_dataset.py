@@ -209,9 +209,10 @@ def test_committed_readme_and_index_are_rebuilt_byte_for_byte_from_the_dataset_f
 
 
 def test_splice_report_replaces_one_triaxial_block_and_its_area_line_only():
-    from validation.study_fem_dataset import splice_report, triaxial_block, triaxial_case
+    from validation.cases import triaxial_case_name
+    from validation.study_fem_dataset import splice_report, triaxial_block
 
-    case, other = triaxial_case("closed_die"), triaxial_case("1-1-0.5")
+    case, other = triaxial_case_name("closed_die"), triaxial_case_name("1-1-0.5")
     rho = np.linspace(1.0, 0.6, 41)
     history = {f"{kind}_{a}": np.full_like(rho, value) for kind, value in (("force", 7.0), ("area", 2e-7))
                for a in "xyz"}

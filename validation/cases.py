@@ -74,6 +74,17 @@ TRIAXIAL_PATHS = {"closed_die": (1.0, 0.0, 0.0), "1-0.5-0.5": (1.0, 0.5, 0.5), "
 TRIAXIAL_CASE = Case(0.3, 100e6)
 
 
+def triaxial_case_name(path):
+    """File stem of the triaxial path ``path`` (a key of ``TRIAXIAL_PATHS``) in the dataset."""
+    return f"triaxial_{path}_nu0.30_sy100"
+
+
+def triaxial_final_position(path):
+    """ρ = w/R_p0 of the fastest wall at the end of the triaxial path ``path``: 0.6 for the closed
+    die (its lateral walls hold, so it needs a longer stroke to densify), else 0.78."""
+    return 0.6 if path == "closed_die" else 0.78
+
+
 def case_by_name(name):
     """The hydrostatic case whose :attr:`Case.name` is ``name``."""
     for case in HYDROSTATIC_CASES:

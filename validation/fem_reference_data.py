@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, Case, case_by_name
+from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, Case, case_by_name, triaxial_case_name, triaxial_final_position
 from .fem_data import quick_hydrostatic, quick_triaxial
 
 QUANTITIES = ("force_x", "area_x", "equivalent_radius")
@@ -73,7 +73,7 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
     from fem_reference.scenes import DEFAULT_LOADING_PERIODS
 
-    from .study_fem_dataset import RATE_LEVEL, RIGID_PLASTIC, triaxial_case, triaxial_loading_periods
+    from .study_fem_dataset import RATE_LEVEL, RIGID_PLASTIC, triaxial_loading_periods
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -89,10 +89,10 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
             _write_columns(out_dir / f"convergence_{name}.csv", table)
     n = mode.triaxial_level
     for path, rates in TRIAXIAL_PATHS.items():
-        stem = triaxial_case(path)
+        stem = triaxial_case_name(path)
         periods = None if mode.loading_periods is None else triaxial_loading_periods(path, mode.loading_periods)
         history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(runs_dir) / f"{stem}_n{n}",
-                                 0.6 if path == "closed_die" else 0.78, loading_periods=periods)
+                                 triaxial_final_position(path), loading_periods=periods)
         _write_columns(out_dir / f"{stem}.csv", history)
         index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
         log(f"  triaxial {path} n={n} done")

@@ -26,7 +26,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS
+from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS, triaxial_case_name
 from .fem_data import DATA_DIR, dataset_curve
 from .study_fem_dataset import LOADING_PERIODS
 
@@ -101,7 +101,7 @@ def reference_data(mode, work_dir, quick_curves, log=print):
 
 def dataset_status(data_dir):
     """(present, missing) file stems of the hydrostatic and triaxial reference curves."""
-    stems = [c.name for c in HYDROSTATIC_CASES] + [f"triaxial_{n}_nu0.30_sy100" for n in TRIAXIAL_PATHS]
+    stems = [c.name for c in HYDROSTATIC_CASES] + [triaxial_case_name(path) for path in TRIAXIAL_PATHS]
     stems.append("rigid_plastic_hydrostatic_nu0.30_sy10")
     present = [s for s in stems if dataset_curve(s, data_dir) is not None]
     missing = [s for s in stems if s not in present]

@@ -32,6 +32,7 @@ from pathlib import Path
 from densecontact import DivergenceError
 from fem_reference import Material, Simulation, force_smoothness as smoothness, hydrostatic, octant_mesh
 from fem_reference.scenes import DEFAULT_LOADING_PERIODS
+from validation.cases import mesh_shell_divisions
 from validation.fem_data import run_scene
 
 RADIUS = 0.5e-3
@@ -40,7 +41,7 @@ RADIUS = 0.5e-3
 def run(runs, name, material, n, to, loading_periods=DEFAULT_LOADING_PERIODS):
     """The history of the hydrostatic scene in ``runs/<name>_n<n>``: run, resumed, or read back if
     a finished run of this very scene is there (a run of another loading time is refused)."""
-    mesh = octant_mesh(radius=RADIUS, n=n, m=max(1, round(2 * n / 3)))
+    mesh = octant_mesh(radius=RADIUS, n=n, m=mesh_shell_divisions(n))
     scene = hydrostatic(material, mesh, to=to, loading_periods=loading_periods)
     return run_scene(scene, Path(runs) / f"{name}_n{n}")[0]
 

@@ -43,6 +43,7 @@ from scipy.ndimage import maximum_filter1d
 from scipy.optimize import brentq
 
 from densecontact import io
+from validation.cases import triaxial_case_name, triaxial_final_position
 
 DATA = Path(__file__).resolve().parent / "data" / "fem"
 LEVELS = (12, 16, 24)
@@ -108,10 +109,9 @@ def plan():
             runs.append((case_name(nu, sy), n, f"hydrostatic --nu {nu} --yield-stress {sy}e6 --n {n} --to 0.78 "
                          f"--loading-periods {LOADING_PERIODS}"))
     for name, rates in TRIAXIAL.items():
-        to = 0.6 if name == "closed_die" else 0.78
-        runs.append((triaxial_case(name), 16,
-                     f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 --to {to} "
-                     f"--loading-periods {triaxial_loading_periods(name)}"))
+        runs.append((triaxial_case_name(name), 16,
+                     f"triaxial --rates {rates} --nu 0.3 --yield-stress 100e6 --n 16 "
+                     f"--to {triaxial_final_position(name)} --loading-periods {triaxial_loading_periods(name)}"))
     for n in LEVELS:
         runs.append((RIGID_PLASTIC, n, f"hydrostatic --nu 0.3 --yield-stress 10e6 --n {n} --to 0.78 "
                      f"--loading-periods {LOADING_PERIODS}"))
@@ -377,14 +377,13 @@ def replace(runs, case, data=DATA):
     hydrostatic files, the report with this run's triaxial block and area-check line replaced).
     The hydrostatic and rigid-plastic runs enter convergence tables: they need :func:`extract`.
     """
-    cases = [triaxial_case(name) for name in TRIAXIAL]
+    cases = [triaxial_case_name(name) for name in TRIAXIAL]
     if case not in cases:
         raise ValueError(f"case must be one of {cases} (the other runs need extract), got {case!r}")
     (_, n, arguments), = [entry for entry in plan() if entry[0] == case]
     directory = Path(runs) / f"{case}_n{n}"
     if not finished(directory):
         raise ValueError(f"{directory} holds no finished run")
-    check_loading_time(directory, arguments)
     check_scene(directory, arguments)
     outcome = json.loads((directory / "outcome.json").read_text())
     history = io.read_history(directory)
@@ -854,11 +853,6 @@ def moving_average(values, window=SMOOTHING_ROWS):
     return np.convolve(values, kernel, "same") / np.convolve(np.ones_like(values), kernel, "same")
 
 
-def triaxial_case(name):
-    """Case name of the triaxial path ``name`` (a key of ``TRIAXIAL``)."""
-    return f"triaxial_{name}_nu0.30_sy100"
-
-
 def triaxial_loading_periods(name, periods=LOADING_PERIODS):
     """Loading time [T₁] of the triaxial path ``name`` (a key of ``TRIAXIAL``) in a dataset loaded
     over ``periods`` T₁: ``CLOSED_DIE_FACTOR`` × ``periods`` for the closed die."""
@@ -869,9 +863,9 @@ def triaxial_summary(runs):
     """Forces, areas and densities of the triaxial runs at selected positions of the fastest wall."""
     out = []
     for name in TRIAXIAL:
-        directory = Path(runs) / f"{triaxial_case(name)}_n16"
+        directory = Path(runs) / f"{triaxial_case_name(name)}_n16"
         if finished(directory):
-            out += triaxial_block(triaxial_case(name), io.read_history(directory))
+            out += triaxial_block(triaxial_case_name(name), io.read_history(directory))
     return out
 
 

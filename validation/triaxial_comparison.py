@@ -23,7 +23,7 @@ import numpy as np
 
 from dem_contact import bulk, hydrostatic
 
-from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS
+from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, triaxial_case_name, triaxial_final_position
 from .fem_data import dataset_curve, quick_triaxial
 from .hydrostatic_comparison import write_csv
 from .plotting import pyplot, save
@@ -89,13 +89,13 @@ def path_histories(data_dir, quick_dir=None, n=6):
     """The FEM history of each triaxial path: the dataset's, else a quick run at level n (if ``quick_dir``)."""
     histories = {}
     for name, rates in TRIAXIAL_PATHS.items():
-        stem = f"triaxial_{name}_nu0.30_sy100"
+        stem = triaxial_case_name(name)
         curve = dataset_curve(stem, data_dir)
         if curve is not None:
             histories[name] = (curve.history, curve.source)
         elif quick_dir is not None:
-            to = 0.6 if name == "closed_die" else 0.78
-            history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(quick_dir) / f"{stem}_n{n}", to)
+            history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(quick_dir) / f"{stem}_n{n}",
+                                     triaxial_final_position(name))
             loaded = history["time"] > 0.0
             histories[name] = ({k: v[loaded] for k, v in history.items()}, f"quick run n={n}")
     return histories
