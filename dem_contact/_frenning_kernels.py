@@ -50,12 +50,13 @@ _NEWTON_TOLERANCE = 1e-10  # a Newton step this small leaves an error ~ its squa
 
 @numba.njit(**INLINE_OPTIONS)
 def parameter_tuple(values, offset):
-    """The N_PARAMS = 16 parameters ``values[offset:offset + 16]`` as a tuple of floats."""
+    """The N_PARAMS = 21 parameters ``values[offset:offset + 21]`` as a tuple of floats."""
     k = offset
     return (
         values[k], values[k + 1], values[k + 2], values[k + 3], values[k + 4], values[k + 5],
         values[k + 6], values[k + 7], values[k + 8], values[k + 9], values[k + 10], values[k + 11],
-        values[k + 12], values[k + 13], values[k + 14], values[k + 15],
+        values[k + 12], values[k + 13], values[k + 14], values[k + 15], values[k + 16],
+        values[k + 17], values[k + 18], values[k + 19], values[k + 20],
     )
 
 

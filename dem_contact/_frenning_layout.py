@@ -6,12 +6,12 @@ table) serves every particle size of a material. Slots:
 ==  =====================  ==============================================================
  0  ``YIELD_STRESS``       sigma_y [Pa]
  1  ``BULK_RATIO``         kappa / sigma_y
- 2  ``ALPHA``              hardness ratio alpha = p / sigma_y of Model A (M-23)
- 3  ``BETA``               geometrical-hardening factor beta of (M-29); 0 = Model A
+ 2  ``ALPHA``              hardness ratio alpha = p / sigma_y of Model A (M-23); unused by ``state``
+ 3  ``BETA``               confinement factor beta of (M-29) and (P-1); 0 = no confinement branch
  4  ``VOLUMETRIC``         volumetric energy id (0 quadratic, 1 simo_hughes, 2 logarithmic)
- 5  ``PRESSURE_MODEL``     contact-pressure model id (0 hardness, 1 cavity)
- 6  ``MODULUS_RATIO``      E* / sigma_y with E* = E / (1 - nu^2) (cavity model only)
- 7  ``HARDENING_OFFSET``   shift g of the hardening branch, in F_bar / sigma_y (0 when M-29 is continuous)
+ 5  ``PRESSURE_MODEL``     contact-pressure model id (0 hardness, 1 cavity, 2 state)
+ 6  ``MODULUS_RATIO``      E* / sigma_y with E* = E / (1 - nu^2) (cavity and state models)
+ 7  ``HARDENING_OFFSET``   shift g of the confinement branch, in F_bar / sigma_y (0 when it starts continuously)
  8  ``SWITCH_POROSITY``    epsilon: porosity 1 - D at which the bulk branch takes over
  9  ``SWITCH_RADIUS``      r_bar_sw = r_bar at porosity epsilon
 10  ``SWITCH_FORCE``       f(r_bar_sw) / sigma_y, the master curve at the switch
@@ -20,7 +20,17 @@ table) serves every particle size of a material. Slots:
 13  ``FLOOR_FORCE``        Phi(rho_floor) = F / (sigma_y R_p0^2) there
 14  ``FLOOR_SLOPE``        dPhi/drho there (< 0)
 15  ``SWITCH_SLOPE``       df/dr_bar at r_bar_sw (< 0); the per-particle law continues f linearly below it
+16  ``HARDNESS``           h of the softened hardness p_s = h [1 - exp(-k a_bar^-m)] (state model, P-1)
+17  ``SOFTENING``          k of p_s (state model)
+18  ``EXPONENT``           m of p_s (state model)
+19  ``ONSET_POROSITY``     phi_on: the confinement branch acts where the porosity phi < phi_on
+20  ``LOG_REFERENCE``      ln phi_ref of the confinement branch beta (8/3) r_bar^2 ln(phi_ref / phi) - g
 ==  =====================  ==============================================================
+
+The confinement branch covers both laws: Model A+G (M-29) has phi_on = c (the porosity at
+impingement), phi_ref = 1 and the offset g of :func:`dem_contact.hydrostatic.hardening_offset`; the
+state-dependent pressure (P-1) has phi_on = phi_ref = 1 - D_0 and g = 0, so that it starts at zero
+at the onset density D_0.
 """
 
 YIELD_STRESS = 0
@@ -39,10 +49,15 @@ FLOOR_DISTANCE = 12
 FLOOR_FORCE = 13
 FLOOR_SLOPE = 14
 SWITCH_SLOPE = 15
-N_PARAMS = 16
+HARDNESS = 16
+SOFTENING = 17
+EXPONENT = 18
+ONSET_POROSITY = 19
+LOG_REFERENCE = 20
+N_PARAMS = 21
 
-HARDNESS, CAVITY = 0, 1
-PRESSURE_MODELS = ("hardness", "cavity")
+CONSTANT, CAVITY, STATE = 0, 1, 2
+PRESSURE_MODELS = ("hardness", "cavity", "state")
 
 FLOOR_VOLUME_RATIO = 0.5
 """J_floor: the bulk branch is exact down to J = V/V0 = 1/2 and continues linearly below.

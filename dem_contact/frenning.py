@@ -22,7 +22,10 @@ at which a force is reached by at most epsilon/3 relative (the cube r^3 differs 
 kappa epsilon (4 r^2); both figures are printed by ``validation/bench_dem_contact.py``.
 """
 
+import functools
+import json
 from collections import namedtuple
+from importlib import resources
 
 import numpy as np
 
@@ -33,7 +36,7 @@ from . import _frenning_layout as layout
 from . import bulk, engine, hydrostatic
 from ._arrays import finite as _finite
 from ._arrays import side_arguments
-from ._geometry_kernels import R_BAR_FULL_DENSITY
+from ._geometry_kernels import CORNER_COEFFICIENT, R_BAR_FULL_DENSITY
 from .laws import ScaledForceLaw
 
 VARIANTS = ("hydrostatic", "particle")
@@ -46,6 +49,30 @@ scaled_slope : dPhi/drho.
 """
 
 
+DEFAULTS_FILE = "frenning_defaults.json"
+"""The calibrated parameters of the default law, in ``dem_contact/data/`` (written by
+``python -m validation.default_law --write`` from the committed FEM dataset)."""
+
+STATE_PARAMETERS = ("hardness", "softening", "exponent", "beta", "onset_density")
+"""The parameters of the state-dependent pressure (P-1) that the defaults file holds."""
+
+
+@functools.lru_cache(maxsize=1)
+def calibrated_parameters():
+    """The shipped calibration of the state-dependent pressure (P-1): a dict of its parameters.
+
+    Read from :data:`DEFAULTS_FILE`; the file also records the training cases, the fit's error and
+    the command that wrote it (``python -m validation.default_law``, which refits the committed FEM
+    dataset; ``tests/test_validation_default_law.py`` checks that the refit gives these values).
+    """
+    text = resources.files(__package__).joinpath("data", DEFAULTS_FILE).read_text()
+    record = json.loads(text)
+    missing = [name for name in STATE_PARAMETERS if name not in record.get("parameters", {})]
+    if missing:
+        raise ValueError(f"{DEFAULTS_FILE} lacks the parameters {missing}")
+    return {name: float(record["parameters"][name]) for name in STATE_PARAMETERS}
+
+
 class FrenningLaw(ScaledForceLaw):
     """Frenning's R_eq-reduced contact law for elastoplastic spheres at high relative density.
 
@@ -53,12 +80,20 @@ class FrenningLaw(ScaledForceLaw):
     ``equivalent_radius``) return the hydrostatic solution for either variant; ``local_force`` and
     ``update_equivalent_radius`` expose the per-particle kernels.
 
-    Master curve (model.md §6): Model A, F_bar = p A_bar (M-24), or Model A+G with geometrical
-    hardening after impingement, F_bar = max(p A_bar, beta (8/3) r_bar^2 ln(1/(1 - D))) (M-29); p is
-    alpha sigma_y (``pressure="hardness"``, M-23) or an elastic-plastic transition saturating at
-    alpha (``pressure="cavity"``, see :func:`dem_contact.hydrostatic.contact_pressure`). Elastic
-    volume change through R_eq (S-5, M-31) with the volumetric energy ``volumetric``
-    (:mod:`dem_contact.bulk`); fully dense bulk branch (M-33) past the switch porosity.
+    Master curve (docs/model.md §6): F_bar = max(p A_bar, G), the mean contact pressure p on the
+    volume-conserving contact area A_bar (M-10, M-16) or the confinement branch G.
+
+    ``pressure="state"`` (default): the state-dependent pressure (P-1), calibrated on the committed
+    FEM dataset (:func:`calibrated_parameters`): p = min(p_c(x), p_s(a_bar)), the elastic-plastic
+    onset of a small contact (x = (E*/sigma_y) a_bar) against the softened hardness of a flattened
+    one, p_s = h [1 - exp(-k a_bar^-m)], and G = beta (8/3) r_bar^2 ln[(1 - D_0)/(1 - D)] for
+    D > D_0. It meets the held-out accuracy goal on the FEM dataset (validation/REPORT.md §1).
+    ``pressure="hardness", alpha=3.0, beta=1.0``: the paper's Model A+G (M-23, M-29), p = alpha
+    sigma_y and G = beta (8/3) r_bar^2 ln(1/(1 - D)) after impingement; ``hardening=False`` gives
+    Model A. ``pressure="cavity"``: an elastic-plastic transition saturating at alpha
+    (:func:`dem_contact.hydrostatic.contact_pressure`). Elastic volume change through R_eq (S-5,
+    M-31) with the volumetric energy ``volumetric`` (:mod:`dem_contact.bulk`); fully dense bulk
+    branch (M-33) past the switch porosity.
 
     Parameters
     ----------
@@ -68,16 +103,23 @@ class FrenningLaw(ScaledForceLaw):
     radius : float
         Initial particle radius R_p0 [m], > 0, used by the numpy methods (the engine kernels take
         each particle's radius).
-    alpha : float
-        p / sigma_y of the hardness branch (> 0), default 3 (M-23).
-    beta : float
-        Geometrical-hardening factor (>= 0), default 1 (M-29).
+    alpha : float, optional
+        p / sigma_y of the ``"hardness"`` pressure, its cap for ``"cavity"`` (> 0), default 3
+        (M-23). Not used by ``"state"`` (an error if given).
+    beta : float, optional
+        Confinement factor (>= 0): default 1 (M-29) for ``"hardness"``/``"cavity"``, calibrated for
+        ``"state"``.
     hardening : bool
-        Model A+G (True, default) or Model A.
+        With the confinement branch (True, default) or without (Model A: beta = 0).
     volumetric : str
         ``"quadratic"`` (S-4, default), ``"simo_hughes"`` or ``"logarithmic"``.
     pressure : str
-        ``"hardness"`` (default) or ``"cavity"``.
+        ``"state"`` (default), ``"hardness"`` or ``"cavity"``.
+    hardness, softening, exponent : float, optional
+        h > 0, k > 0, m > 0 of the softened hardness (``"state"`` only; default calibrated).
+    onset_density : float, optional
+        D_0 in [pi/6, 1) where the confinement branch starts (P-1). Default: calibrated for
+        ``"state"``; at impingement, continuous through the offset of (M-29), for the others.
     variant : str
         ``"hydrostatic"`` (default) or ``"particle"``: what the engine computes (module docstring).
     full_density_porosity : float
@@ -101,12 +143,16 @@ class FrenningLaw(ScaledForceLaw):
         nu,
         yield_stress,
         radius,
-        alpha=3.0,
-        beta=1.0,
+        alpha=None,
+        beta=None,
         hardening=True,
         *,
         volumetric="quadratic",
-        pressure="hardness",
+        pressure="state",
+        hardness=None,
+        softening=None,
+        exponent=None,
+        onset_density=None,
         variant="hydrostatic",
         full_density_porosity=1e-6,
     ):
@@ -114,13 +160,37 @@ class FrenningLaw(ScaledForceLaw):
         self.nu = checks.in_range("nu", nu, -1.0, 0.5)
         self.yield_stress = checks.positive("yield_stress", yield_stress)
         self.radius = checks.positive("radius", radius)
-        self.alpha = checks.positive("alpha", alpha)
+        self.pressure = checks.choice("pressure", pressure, layout.PRESSURE_MODELS)
+        given = {"hardness": hardness, "softening": softening, "exponent": exponent}
+        if self.pressure == "state":
+            if alpha is not None:
+                raise ValueError("alpha applies to pressure='hardness' or 'cavity'; the default pressure "
+                                 "'state' has hardness, softening and exponent (pass pressure='hardness', "
+                                 "alpha=3.0, beta=1.0 for the paper's Model A+G)")
+            chosen = {**given, "beta": beta, "onset_density": onset_density}
+            if any(value is None for value in chosen.values()):
+                chosen = {name: calibrated_parameters()[name] if value is None else value
+                          for name, value in chosen.items()}
+            hardness, softening, exponent = chosen["hardness"], chosen["softening"], chosen["exponent"]
+            beta, onset_density = chosen["beta"], chosen["onset_density"]
+            self.hardness = checks.positive("hardness", hardness)
+            self.softening = checks.positive("softening", softening)
+            self.exponent = checks.positive("exponent", exponent)
+        else:
+            unused = [name for name, value in given.items() if value is not None]
+            if unused:
+                raise ValueError(f"{', '.join(unused)} apply to pressure='state' only, got pressure={pressure!r}")
+            self.hardness = self.softening = self.exponent = None
+            alpha = checks.positive("alpha", 3.0 if alpha is None else alpha)
+            beta = 1.0 if beta is None else beta
+        self.alpha = alpha
         self.beta = checks.non_negative("beta", beta)
+        self.onset_density = (None if onset_density is None else checks.in_range(
+            "onset_density", onset_density, np.pi / 6.0, 1.0, low_open=False))
         if not isinstance(hardening, (bool, np.bool_)):
             raise ValueError(f"hardening must be True or False, got {hardening!r}")
         self.hardening = bool(hardening)
         self.volumetric = checks.choice("volumetric", volumetric, bulk.VOLUMETRIC_FUNCTIONS)
-        self.pressure = checks.choice("pressure", pressure, layout.PRESSURE_MODELS)
         self.variant = checks.choice("variant", variant, VARIANTS)
         self.full_density_porosity = checks.in_range(
             "full_density_porosity", full_density_porosity, 0.0, 0.01, high_open=False
@@ -132,19 +202,49 @@ class FrenningLaw(ScaledForceLaw):
         self.full_density_distance = self.params[layout.SWITCH_DISTANCE] * self.radius
         self.max_stiffness = self.yield_stress * self.radius * self._max_scaled_stiffness()
 
+    @property
+    def arguments(self):
+        """The constructor arguments that rebuild this law: ``FrenningLaw(**law.arguments)``."""
+        state = {"hardness": self.hardness, "softening": self.softening, "exponent": self.exponent}
+        return {"E": self.E, "nu": self.nu, "yield_stress": self.yield_stress, "radius": self.radius,
+                "alpha": self.alpha, "beta": self.beta, "hardening": self.hardening, "volumetric": self.volumetric,
+                "pressure": self.pressure, "onset_density": self.onset_density, "variant": self.variant,
+                "full_density_porosity": self.full_density_porosity,
+                **(state if self.pressure == "state" else {})}
+
+    @property
+    def pressure_options(self):
+        """The keywords of :func:`dem_contact.hydrostatic.scaled_force` that give this law's master curve."""
+        options = {"alpha": self.alpha, "beta": self.beta, "hardening": self.hardening,
+                   "pressure": self.pressure, "modulus_ratio": self.params[layout.MODULUS_RATIO],
+                   "onset_density": self.onset_density}
+        if self.pressure == "state":
+            options.update(hardness=self.hardness, softening=self.softening, exponent=self.exponent)
+        return options
+
     def _build_params(self):
         params = np.zeros(layout.N_PARAMS)
         sigma, epsilon = self.yield_stress, self.full_density_porosity
         modulus_ratio = self.E / (1.0 - self.nu**2) / sigma
         beta = self.beta if self.hardening else 0.0
         params[layout.YIELD_STRESS], params[layout.BULK_RATIO] = sigma, self.bulk_modulus / sigma
-        params[layout.ALPHA], params[layout.BETA] = self.alpha, beta
+        params[layout.ALPHA], params[layout.BETA] = (0.0 if self.alpha is None else self.alpha), beta
         params[layout.VOLUMETRIC] = bulk.volumetric_id(self.volumetric)
         params[layout.PRESSURE_MODEL] = layout.PRESSURE_MODELS.index(self.pressure)
         params[layout.MODULUS_RATIO] = modulus_ratio
+        state = {}
+        if self.pressure == "state":
+            state = {"hardness": self.hardness, "softening": self.softening, "exponent": self.exponent}
+            params[layout.HARDNESS], params[layout.SOFTENING] = self.hardness, self.softening
+            params[layout.EXPONENT] = self.exponent
         params[layout.HARDENING_OFFSET] = hydrostatic.hardening_offset(
-            self.alpha, beta, self.pressure, modulus_ratio
+            self.alpha, beta, self.pressure, modulus_ratio, **state, onset_density=self.onset_density
         )
+        if self.onset_density is None:
+            params[layout.ONSET_POROSITY], params[layout.LOG_REFERENCE] = CORNER_COEFFICIENT, 0.0
+        else:
+            params[layout.ONSET_POROSITY] = 1.0 - self.onset_density
+            params[layout.LOG_REFERENCE] = np.log1p(-self.onset_density)
         params[layout.SWITCH_POROSITY] = epsilon
         r_switch = R_BAR_FULL_DENSITY / np.cbrt(1.0 - epsilon)
         params[layout.SWITCH_RADIUS] = r_switch

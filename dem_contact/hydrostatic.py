@@ -34,6 +34,7 @@ __all__ = [
     "relative_density",
     "free_surface_fraction",
     "contact_pressure",
+    "softened_hardness",
     "hardening_offset",
     "scaled_force",
 ]
@@ -127,87 +128,138 @@ def free_surface_fraction(r_bar):
     return free / (free + 6.0 * contact_area(r_bar))
 
 
-def _pressure_options(alpha, pressure, modulus_ratio):
-    alpha = checks.positive("alpha", alpha)
+def _pressure_options(alpha, pressure, modulus_ratio, state):
     checks.choice("pressure", pressure, PRESSURE_MODELS)
-    if pressure == "cavity":
+    if pressure != "state":
+        alpha = checks.positive("alpha", alpha)
+    if pressure != "hardness":
         modulus_ratio = checks.positive("modulus_ratio", modulus_ratio)
-    return alpha, modulus_ratio
+    if pressure == "state":
+        state = {name: checks.positive(name, state[name]) for name in ("hardness", "softening", "exponent")}
+    return alpha, modulus_ratio, state
 
 
-def _pressure_of_area(area, alpha, pressure, modulus_ratio):
-    if pressure == "hardness":
-        return np.full_like(area, alpha)
-    x = modulus_ratio * np.sqrt(area / np.pi)
+def _uncapped_cavity_pressure(x):
+    """max{(2/3)[1 + ln(x/3)], min(4x/(3 pi), 1.1)}: Hertz to first yield, then Johnson's cavity model."""
     with np.errstate(divide="ignore"):
         cavity = (2.0 / 3.0) * (1.0 + np.log(x / 3.0))
-    hertz = 4.0 * x / (3.0 * np.pi)
-    return np.minimum(alpha, np.maximum(cavity, np.minimum(hertz, FIRST_YIELD_PRESSURE)))
+    return np.maximum(cavity, np.minimum(4.0 * x / (3.0 * np.pi), FIRST_YIELD_PRESSURE))
 
 
-def contact_pressure(r_bar, alpha=3.0, pressure="hardness", modulus_ratio=None):
-    """Mean contact pressure of the pressure branch, p / sigma_y, before geometrical hardening.
+def softened_hardness(contact_radius, hardness, softening, exponent):
+    r"""Softened hardness p_s / sigma_y of a contact of scaled radius a_bar = a / R_eq, Eq. (P-1).
 
-    ``"hardness"``: p = alpha sigma_y (M-23). ``"cavity"`` [PROPOSED, model.md §6.1 EVIDENCE]: an
-    elastic-plastic transition in the contact number x = (E*/sigma_y) a/R_eq with a = sqrt(A/pi),
-    p/sigma_y = min(alpha, max((2/3)(1 + ln(x/3)), min(4x/(3 pi), 1.1))): Hertz's mean pressure up
-    to first yield, Johnson's cavity model (*Contact Mechanics*, 1985, §6.3) [MEMORY], saturating at
-    alpha. ``modulus_ratio`` = E*/sigma_y with E* = E/(1 - nu^2); required for ``"cavity"``.
+    .. math:: p_s = h\,[1 - \exp(-k\,\bar a^{-m})]
+
+    Jackson & Green's (2005) form of the hardness of a sphere flattened by a rigid flat: h for a
+    small contact, falling as the contact grows [FOUND secondary, docs/model.md].
     """
-    alpha, modulus_ratio = _pressure_options(alpha, pressure, modulus_ratio)
-    return _pressure_of_area(contact_area(r_bar), alpha, pressure, modulus_ratio)
-
-
-def _hardening_branch(r_bar, beta):
-    """beta (8/3) r_bar^2 ln(1/(1 - D)), i.e. 4 r_bar^2 times (M-27); inf at full density."""
-    density = np.pi / (6.0 * r_bar**3)
+    a = np.asarray(contact_radius, dtype=np.float64)
     with np.errstate(divide="ignore"):
-        return beta * (8.0 / 3.0) * r_bar**2 * -np.log1p(-np.minimum(density, 1.0))
+        return np.where(a > 0.0, hardness * -np.expm1(-softening * a ** (-exponent)), hardness)
 
 
-def hardening_offset(alpha=3.0, beta=1.0, pressure="hardness", modulus_ratio=None):
-    """Shift g that keeps Model A+G continuous at impingement [PROPOSED].
+def _pressure_of_area(area, alpha, pressure, modulus_ratio, state):
+    if pressure == "hardness":
+        return np.full_like(area, alpha)
+    root = np.sqrt(area / np.pi)
+    local = _uncapped_cavity_pressure(modulus_ratio * root)
+    if pressure == "cavity":
+        return np.minimum(alpha, local)
+    return np.minimum(local, softened_hardness(root, state["hardness"], state["softening"], state["exponent"]))
 
-    (M-29) is continuous at r_bar_1 only if the hardening branch starts below the pressure branch,
-    beta (8/3) ln(1/c) <= pi p(r_bar_1) (alpha >= 2.847 beta for constant hardness: the defaults
-    qualify, g = 0). Otherwise the hardening branch is lowered by the constant gap
+
+def contact_pressure(r_bar, alpha=3.0, pressure="hardness", modulus_ratio=None, *, hardness=None,
+                     softening=None, exponent=None):
+    """Mean contact pressure of the pressure branch, p / sigma_y, before the confinement branch.
+
+    ``"hardness"``: p = alpha sigma_y (M-23). ``"cavity"`` [PROPOSED]: an elastic-plastic transition
+    in the contact number x = (E*/sigma_y) a_bar with a_bar = a / R_eq = sqrt(A_bar/pi),
+    p/sigma_y = min(alpha, p_c(x)), p_c(x) = max((2/3)(1 + ln(x/3)), min(4x/(3 pi), 1.1)): Hertz's
+    mean pressure up to first yield, Johnson's cavity model (*Contact Mechanics*, 1985, §6.3)
+    [MEMORY], saturating at alpha. ``"state"`` (P-1): p/sigma_y = min(p_c(x), p_s(a_bar)) with the
+    softened hardness :func:`softened_hardness` (``hardness`` h, ``softening`` k, ``exponent`` m).
+    ``modulus_ratio`` = E*/sigma_y with E* = E/(1 - nu^2); required for ``"cavity"`` and ``"state"``.
+    """
+    state = {"hardness": hardness, "softening": softening, "exponent": exponent}
+    alpha, modulus_ratio, state = _pressure_options(alpha, pressure, modulus_ratio, state)
+    return _pressure_of_area(contact_area(r_bar), alpha, pressure, modulus_ratio, state)
+
+
+def _hardening_branch(r_bar, beta, onset_density=None):
+    """The confinement branch before its offset: 4 r_bar^2 times (M-27), inf at full density.
+
+    beta (8/3) r_bar^2 ln(1/(1 - D)) (M-29) or, from an onset density D_0,
+    beta (8/3) r_bar^2 ln[(1 - D_0)/(1 - D)] (P-1), with D = pi/(6 r_bar^3).
+    """
+    density = np.pi / (6.0 * r_bar**3)
+    reference = 0.0 if onset_density is None else np.log1p(-onset_density)
+    with np.errstate(divide="ignore"):
+        return beta * (8.0 / 3.0) * r_bar**2 * (reference - np.log1p(-np.minimum(density, 1.0)))
+
+
+def _onset(onset_density):
+    if onset_density is None:
+        return None
+    return checks.in_range("onset_density", onset_density, np.pi / 6.0, 1.0, low_open=False)
+
+
+def hardening_offset(alpha=3.0, beta=1.0, pressure="hardness", modulus_ratio=None, *, hardness=None,
+                     softening=None, exponent=None, onset_density=None):
+    """Shift g that keeps the confinement branch continuous where it starts [PROPOSED].
+
+    With an ``onset_density`` D_0 (P-1) the branch starts at zero and g = 0. Without one it starts
+    at impingement (M-29), which is continuous only if the branch starts below the pressure branch,
+    beta (8/3) ln(1/c) <= pi p(r_bar_1) (alpha >= 2.847 beta for constant hardness: the paper's
+    alpha = 3, beta = 1 qualify, g = 0). Otherwise it is lowered by the constant gap
     g = beta (8/3) r_1^2 ln(1/c) - p(r_1) pi r_1^2 (scaled force / sigma_y), so it still diverges
     like ln(1/(1 - D)) but joins the pressure branch continuously.
     """
-    alpha, modulus_ratio = _pressure_options(alpha, pressure, modulus_ratio)
+    state = {"hardness": hardness, "softening": softening, "exponent": exponent}
+    alpha, modulus_ratio, state = _pressure_options(alpha, pressure, modulus_ratio, state)
     beta = checks.non_negative("beta", beta)
+    if _onset(onset_density) is not None:
+        return 0.0
     area = np.array([np.pi * R_BAR_IMPINGEMENT**2])
-    pressure_force = _pressure_of_area(area, alpha, pressure, modulus_ratio)[0] * area[0]
+    pressure_force = _pressure_of_area(area, alpha, pressure, modulus_ratio, state)[0] * area[0]
     hardening = beta * (8.0 / 3.0) * R_BAR_IMPINGEMENT**2 * np.log(1.0 / CORNER_COEFFICIENT)
     return max(0.0, hardening - pressure_force)
 
 
-def scaled_force(r_bar, alpha=3.0, beta=1.0, hardening=True, pressure="hardness", modulus_ratio=None):
+def scaled_force(r_bar, alpha=3.0, beta=1.0, hardening=True, pressure="hardness", modulus_ratio=None, *,
+                 hardness=None, softening=None, exponent=None, onset_density=None):
     """Rigid-plastic master curve F_bar / sigma_y = F / (sigma_y R_eq^2) of one face.
 
-    Model A (``hardening=False``, M-24): F_bar = p A_bar. Model A+G (M-29): after impingement
-    F_bar = max(p A_bar, beta (8/3) r_bar^2 ln[1/(1 - pi/(6 r_bar^3))] - g), with g from
-    :func:`hardening_offset` (0 for the defaults). p from :func:`contact_pressure`. Model A+G is
-    infinite at r_bar = r_bar_d (the rigid particle cannot fill the cube); 0 for r_bar >= 1.
+    Model A (``hardening=False``, M-24): F_bar = p A_bar. With the confinement branch (M-29, P-1):
+    F_bar = max(p A_bar, G), where G = beta (8/3) r_bar^2 ln[1/(1 - pi/(6 r_bar^3))] - g after
+    impingement (Model A+G, ``onset_density=None``; g from :func:`hardening_offset`, 0 for the
+    paper's constants), or G = beta (8/3) r_bar^2 ln[(1 - D_0)/(1 - D)] wherever D > D_0 (P-1).
+    p from :func:`contact_pressure`. The confinement branch is infinite at r_bar = r_bar_d (the
+    rigid particle cannot fill the cube); 0 for r_bar >= 1.
 
     Parameters
     ----------
     r_bar : array_like
         r / R_eq, >= R_BAR_FULL_DENSITY.
     alpha : float
-        Hardness ratio p / sigma_y (> 0), default 3 (M-23).
+        Hardness ratio p / sigma_y (> 0) of ``"hardness"`` and ``"cavity"``, default 3 (M-23).
     beta : float
-        Geometrical-hardening factor (>= 0), default 1 (M-29).
+        Confinement factor (>= 0), default 1 (M-29).
     hardening : bool
-        Model A+G (True) or Model A (False).
-    pressure, modulus_ratio
+        With the confinement branch (True) or Model A (False).
+    pressure, modulus_ratio, hardness, softening, exponent
         Pressure model, see :func:`contact_pressure`.
+    onset_density : float, optional
+        D_0 in [pi/6, 1): where the confinement branch starts (P-1); None: at impingement (M-29).
     """
+    state = {"hardness": hardness, "softening": softening, "exponent": exponent}
     area = contact_area(r_bar)
-    force = contact_pressure(r_bar, alpha, pressure, modulus_ratio) * area
+    force = contact_pressure(r_bar, alpha, pressure, modulus_ratio, **state) * area
     if not hardening:
         return force
     r_bar = np.asarray(r_bar, dtype=np.float64)
-    offset = hardening_offset(alpha, beta, pressure, modulus_ratio)
-    confined = _hardening_branch(np.maximum(r_bar, R_BAR_FULL_DENSITY), beta) - offset
-    return np.where(r_bar < R_BAR_IMPINGEMENT, np.maximum(force, confined), force)
+    onset = _onset(onset_density)
+    offset = hardening_offset(alpha, beta, pressure, modulus_ratio, **state, onset_density=onset)
+    confined = _hardening_branch(np.maximum(r_bar, R_BAR_FULL_DENSITY), beta, onset) - offset
+    starts = R_BAR_IMPINGEMENT if onset is None else np.cbrt(np.pi / (6.0 * onset))
+    return np.where(r_bar < starts, np.maximum(force, confined), force)

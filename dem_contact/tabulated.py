@@ -42,7 +42,7 @@ from . import _frenning_layout as layout
 from . import _table_kernels, bulk, engine, hydrostatic
 from ._arrays import finite as _finite
 from ._arrays import side_arguments
-from ._geometry_kernels import CORNER_COEFFICIENT, R_BAR_FULL_DENSITY, R_BAR_IMPINGEMENT, porosity
+from ._geometry_kernels import R_BAR_FULL_DENSITY, R_BAR_IMPINGEMENT, porosity
 from .laws import ContactLaw
 from ._master_curve_kernels import FIRST_YIELD_PRESSURE
 from .frenning import FrenningLaw
@@ -162,40 +162,48 @@ def _hydrostatic_distance(law, r_bar):
     )
 
 
+def _pressure_options(law):
+    """The keywords of :func:`dem_contact.hydrostatic.contact_pressure` for ``law``."""
+    options = law.pressure_options
+    return {name: options[name] for name in ("alpha", "pressure", "modulus_ratio")} | (
+        {name: options[name] for name in ("hardness", "softening", "exponent")} if law.pressure == "state" else {})
+
+
 def _pressure_branch_excess(law, r_bar):
-    """(pressure branch - hardening branch) of the master curve after impingement (numpy twins)."""
+    """(pressure branch - confinement branch) of the master curve (numpy twins)."""
     p = law.params
-    modulus_ratio = p[layout.MODULUS_RATIO] if p[layout.PRESSURE_MODEL] == layout.CAVITY else None
-    pressure = hydrostatic.contact_pressure(r_bar, p[layout.ALPHA], law.pressure, modulus_ratio)
-    hardening = hydrostatic._hardening_branch(r_bar, p[layout.BETA]) - p[layout.HARDENING_OFFSET]
+    pressure = hydrostatic.contact_pressure(r_bar, **_pressure_options(law))
+    hardening = hydrostatic._hardening_branch(r_bar, p[layout.BETA], law.onset_density) - p[layout.HARDENING_OFFSET]
     return pressure * hydrostatic.contact_area(r_bar) - hardening
 
 
+def _sign_changes(function, r_bar):
+    """Roots of ``function`` between the sign changes on the ascending-in-phi grid ``r_bar``."""
+    values = function(r_bar)
+    changes = np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]
+    return [brentq(function, r_bar[k], r_bar[k + 1], xtol=1e-15) for k in changes]
+
+
 def _hardening_onsets(law):
-    """r_bar where the master curve switches between its pressure and hardening branches (M-29)."""
+    """r_bar where the master curve switches between its pressure and confinement branches (M-29, P-1)."""
     p = law.params
     if p[layout.BETA] == 0.0:
         return []
-    phi = np.exp(np.linspace(np.log(law.full_density_porosity), np.log(CORNER_COEFFICIENT), 4001))
-    r_bar = R_BAR_FULL_DENSITY / np.cbrt(1.0 - phi)
-    excess = _pressure_branch_excess(law, r_bar)
-    changes = np.nonzero(np.sign(excess[:-1]) != np.sign(excess[1:]))[0]
-    return [
-        brentq(lambda r: _pressure_branch_excess(law, r), r_bar[k], r_bar[k + 1], xtol=1e-15) for k in changes
-    ]
+    top = min(p[layout.ONSET_POROSITY], (1.0 - 1e-9) * (1.0 - np.pi / 6.0))
+    phi = np.exp(np.linspace(np.log(law.full_density_porosity), np.log(top), 4001))
+    return _sign_changes(lambda r: _pressure_branch_excess(law, r), R_BAR_FULL_DENSITY / np.cbrt(1.0 - phi))
 
 
 def _cavity_transitions(law):
-    """r_bar at which the cavity-model pressure changes branch (x = E*/sigma_y sqrt(A/pi))."""
+    """r_bar at which the cavity-model pressure changes branch (x = E*/sigma_y sqrt(A/pi)), and for
+    the state model where it meets the softened hardness (P-1)."""
     p = law.params
-    if p[layout.PRESSURE_MODEL] != layout.CAVITY:
+    if p[layout.PRESSURE_MODEL] == layout.CONSTANT:
         return []
-    alpha = p[layout.ALPHA]
-    numbers = [
-        3.0 * np.pi * min(alpha, FIRST_YIELD_PRESSURE) / 4.0,
-        3.0 * np.exp(1.5 * FIRST_YIELD_PRESSURE - 1.0),
-    ]
-    numbers.append(3.0 * np.exp(1.5 * alpha - 1.0))
+    numbers = [3.0 * np.pi * FIRST_YIELD_PRESSURE / 4.0, 3.0 * np.exp(1.5 * FIRST_YIELD_PRESSURE - 1.0)]
+    if p[layout.PRESSURE_MODEL] == layout.CAVITY:
+        alpha = p[layout.ALPHA]
+        numbers = [3.0 * np.pi * min(alpha, FIRST_YIELD_PRESSURE) / 4.0, numbers[1], 3.0 * np.exp(1.5 * alpha - 1.0)]
     low, r_bars = p[layout.SWITCH_RADIUS], []
     for x in numbers:
         area = np.pi * (x / p[layout.MODULUS_RATIO]) ** 2
@@ -205,7 +213,16 @@ def _cavity_transitions(law):
 
         if excess(low) > 0.0 > excess(1.0 - 1e-15):
             r_bars.append(brentq(excess, low, 1.0 - 1e-15, xtol=1e-15))
+    if p[layout.PRESSURE_MODEL] == layout.STATE:
+        r_bars += _sign_changes(lambda r: _local_pressure_excess(law, r), np.linspace(low, 1.0 - 1e-12, 4001))
     return r_bars
+
+
+def _local_pressure_excess(law, r_bar):
+    """p_c(x) - p_s(a_bar) of the state model (the two arguments of its min, P-1)."""
+    root = np.sqrt(hydrostatic.contact_area(r_bar) / np.pi)
+    local = hydrostatic._uncapped_cavity_pressure(law.params[layout.MODULUS_RATIO] * root)
+    return local - hydrostatic.softened_hardness(root, law.hardness, law.softening, law.exponent)
 
 
 def _exact(params, t):

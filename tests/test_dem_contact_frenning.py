@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from dem_contact import FrenningLaw, bulk, hydrostatic
+from dem_contact.frenning import calibrated_parameters
 
 E, RADIUS = 10e9, 0.5e-3
 CASES = [(nu, sigma) for nu in (0.3, 0.4, 0.45, 0.49) for sigma in (100e6, 200e6)]
@@ -22,11 +23,13 @@ RD = hydrostatic.R_BAR_FULL_DENSITY
 
 @functools.lru_cache(maxsize=None)
 def law(nu=0.3, sigma=100e6, **options):
-    return FrenningLaw(E, nu, sigma, RADIUS, **options)
+    """Model A+G of the paper unless ``pressure`` says otherwise (the default law is tested below)."""
+    return FrenningLaw(E, nu, sigma, RADIUS, **({"pressure": "hardness"} | options))
 
 
 def options_law(options):
-    return law(**dict(options))
+    options = dict(options)
+    return law(options.pop("nu", 0.3), options.pop("sigma", 100e6), **options)
 
 
 # model.md §8.2: wall force per face [N], Model A+G (alpha = 3, beta = 1)
@@ -89,10 +92,7 @@ def test_pairs_with_equal_bulk_to_yield_ratio_collapse():
 def _twin_solution(the_law, rho):
     """(M-31) with brentq in r_bar on the numpy closed forms; fully dense per (M-33) at r_bar_sw."""
     kappa = the_law.bulk_modulus / the_law.yield_stress
-    modulus = the_law.E / (1 - the_law.nu**2) / the_law.yield_stress if the_law.pressure == "cavity" else None
-    f = lambda r: hydrostatic.scaled_force(
-        r, the_law.alpha, the_law.beta, the_law.hardening, the_law.pressure, modulus
-    )  # noqa: E731
+    f = lambda r: hydrostatic.scaled_force(r, **the_law.pressure_options)  # noqa: E731
     h = lambda r: bulk.cauchy_pressure((rho / r) ** 3, kappa, the_law.volumetric) - 1.5 / np.pi * r * f(r)  # noqa: E731
     r_switch = RD / np.cbrt(1 - the_law.full_density_porosity)
     low = max(rho, r_switch)
@@ -113,8 +113,13 @@ def _twin_solution(the_law, rho):
         (("pressure", "cavity"),),
         (("nu", 0.49),),
         (("alpha", 2.4), ("beta", 0.5)),
+        (("pressure", "state"),),
+        (("pressure", "state"), ("nu", 0.49), ("sigma", 200e6)),
+        (("pressure", "state"), ("onset_density", 0.8), ("exponent", 1.1)),
+        (("alpha", 2.4), ("onset_density", 0.7)),
     ],
-    ids=["A+G", "A", "simo_hughes", "logarithmic", "cavity", "nu0.49", "offset"],
+    ids=["A+G", "A", "simo_hughes", "logarithmic", "cavity", "nu0.49", "offset", "state", "state-stiff",
+         "state-onset", "A+G-onset"],
 )
 def test_numba_solution_equals_independent_brentq_twin(options):
     the_law = options_law(options)
@@ -143,6 +148,8 @@ WALL_OPTIONS = st.sampled_from(
         (("nu", 0.49),),
         (("volumetric", "simo_hughes"), ("nu", 0.45)),
         (("alpha", 2.0), ("beta", 1.5)),
+        (("pressure", "state"),),
+        (("pressure", "state"), ("nu", 0.49), ("sigma", 200e6)),
     ]
 )
 
@@ -159,8 +166,9 @@ def test_wall_force_is_finite_non_negative_and_monotone_for_any_overlap(options,
 
 @pytest.mark.parametrize(
     "options",
-    [(), (("hardening", False),), (("pressure", "cavity"),), (("nu", 0.49),)],
-    ids=["A+G", "A", "cavity", "nu0.49"],
+    [(), (("hardening", False),), (("pressure", "cavity"),), (("nu", 0.49),), (("pressure", "state"),),
+     (("pressure", "state"), ("nu", 0.49), ("sigma", 200e6))],
+    ids=["A+G", "A", "cavity", "nu0.49", "state", "state-stiff"],
 )
 def test_force_is_continuous_and_monotone_on_a_dense_grid_through_every_branch(options):
     the_law = options_law(options)
@@ -179,7 +187,8 @@ def test_force_is_continuous_and_monotone_on_a_dense_grid_through_every_branch(o
 
 
 def test_stiffness_is_the_derivative_of_the_force_and_bounded_by_max_stiffness():
-    for the_law in (law(), law(hardening=False), law(0.49, 200e6), law(volumetric="logarithmic")):
+    for the_law in (law(), law(hardening=False), law(0.49, 200e6), law(volumetric="logarithmic"),
+                    law(pressure="state"), law(0.49, 200e6, pressure="state")):
         wall = np.linspace(0.999, 0.3, 2000) * RADIUS
         h = 1e-9 * RADIUS
         numeric = (the_law.wall_force(wall - h) - the_law.wall_force(wall + h)) / (2 * h)
@@ -230,6 +239,7 @@ def test_per_particle_side_at_the_hydrostatic_equivalent_radius_is_the_hydrostat
         law(variant="particle"),
         law(0.49, 200e6, variant="particle"),
         law(pressure="cavity", variant="particle"),
+        law(pressure="state", variant="particle"),
     ):
         wall = np.linspace(0.999, 0.65, 300) * RADIUS  # above the volume floor, where R_eq is clamped
         force, dforce_dr, dforce_dreq = the_law.local_force(wall, the_law.equivalent_radius(wall))
@@ -258,7 +268,7 @@ def test_per_particle_side_derivatives_are_finite_differences():
     st.floats(-0.5, 1.1),
     st.floats(0.0, 1.0),
     st.floats(0.80, 1.0),
-    st.sampled_from([(), (("nu", 0.49),), (("hardening", False),)]),
+    st.sampled_from([(), (("nu", 0.49),), (("hardening", False),), (("pressure", "state"),)]),
 )
 def test_per_particle_side_force_is_monotone_in_the_plane_distance(rho, fraction, req_ratio, options):
     the_law = options_law(options + (("variant", "particle"),))
@@ -283,7 +293,14 @@ def test_max_stiffness_of_the_particle_variant_is_set_by_the_switch_porosity():
         ({"nu": -1.0}, r"nu must be in \(-1, 0.5\)"),
         ({"yield_stress": -1.0}, "yield_stress must be in"),
         ({"radius": 0.0}, "radius must be in"),
-        ({"alpha": 0.0}, "alpha must be in"),
+        ({"alpha": 0.0, "pressure": "hardness"}, "alpha must be in"),
+        ({"alpha": 3.0}, "alpha applies to pressure='hardness' or 'cavity'"),
+        ({"hardness": 3.0, "pressure": "cavity"}, "hardness apply to pressure='state' only"),
+        ({"hardness": 0.0}, "hardness must be in"),
+        ({"softening": -1.0}, "softening must be in"),
+        ({"exponent": float("inf")}, "exponent must be a finite real number"),
+        ({"onset_density": 0.5}, r"onset_density must be in \[0.523599, 1\)"),
+        ({"onset_density": 1.0, "pressure": "hardness"}, r"onset_density must be in \[0.523599, 1\)"),
         ({"beta": -0.1}, r"beta must be in \[0, inf\)"),
         ({"E": float("nan")}, "E must be a finite real number"),
         ({"hardening": "yes"}, "hardening must be True or False"),
@@ -309,3 +326,40 @@ def test_bad_arrays_raise_value_error_naming_them():
         law().local_force(1e-4, 0.0)
     with pytest.raises(AttributeError):
         law().alpha = 2.0
+
+
+def test_default_law_is_the_shipped_state_pressure_calibration():
+    """FrenningLaw(E, nu, sigma_y, R) is pressure='state' with the parameters of the defaults file."""
+    default = FrenningLaw(E, 0.3, 100e6, RADIUS)
+    shipped = calibrated_parameters()
+    explicit = FrenningLaw(E, 0.3, 100e6, RADIUS, pressure="state", **shipped)
+    assert default.pressure == "state" and default.alpha is None
+    assert {name: getattr(default, name) for name in shipped} == shipped
+    np.testing.assert_array_equal(default.params, explicit.params)
+    assert set(shipped) == {"hardness", "softening", "exponent", "beta", "onset_density"}
+    assert all(np.isfinite(value) and value > 0 for value in shipped.values())
+
+
+def test_state_pressure_is_the_lesser_of_cavity_and_softened_hardness():
+    """(P-1): p = min(p_c(x), p_s(a_bar)) on the pressure branch, from the closed forms."""
+    the_law = law(pressure="state", beta=0.0)
+    r_bar = np.linspace(0.807, 0.9999, 500)
+    area = hydrostatic.contact_area(r_bar)
+    a_bar = np.sqrt(area / np.pi)
+    x = the_law.params[6] * a_bar
+    cavity = np.maximum((2 / 3) * (1 + np.log(x / 3)), np.minimum(4 * x / (3 * np.pi), 1.1))
+    softened = the_law.hardness * (1 - np.exp(-the_law.softening * a_bar ** -the_law.exponent))
+    np.testing.assert_allclose(hydrostatic.scaled_force(r_bar, **the_law.pressure_options),
+                               np.minimum(cavity, softened) * area, rtol=1e-13)
+    assert np.any(cavity < softened) and np.any(softened < cavity)  # both arguments of the min occur
+
+
+def test_onset_density_starts_the_confinement_branch_at_zero():
+    """With D_0 the branch beta (8/3) r_bar^2 ln[(1 - D_0)/(1 - D)] is 0 at D = D_0 and the force continuous."""
+    the_law = law(pressure="state", onset_density=0.9, beta=2.0)
+    r_bar = np.cbrt(np.pi / (6 * np.array([0.9 - 1e-9, 0.9 + 1e-9])))
+    below, above = hydrostatic.scaled_force(r_bar, **the_law.pressure_options)
+    assert above == pytest.approx(below, rel=1e-6)
+    dense = np.cbrt(np.pi / (6 * 0.999))
+    expected = 2.0 * (8 / 3) * dense**2 * np.log(0.1 / 0.001)
+    assert hydrostatic.scaled_force(dense, **the_law.pressure_options) == pytest.approx(expected, rel=1e-12)

@@ -212,33 +212,24 @@ def test_hardening_offset_is_zero_for_the_defaults_and_keeps_the_force_continuou
 
 
 def _kernel_master_curve(r_bar, **options):
-    law = FrenningLaw(10e9, 0.3, 100e6, 0.5e-3, **options)
+    law = FrenningLaw(10e9, 0.3, 100e6, 0.5e-3, **({"pressure": "hardness"} | options))
     phi = 1.0 - np.pi / (6.0 * r_bar**3)
     return law, kernels.master_curves(law.params, r_bar, phi)
 
 
 @pytest.mark.parametrize(
     "options",
-    [{}, {"hardening": False}, {"pressure": "cavity"}, {"alpha": 2.2, "beta": 1.5}],
-    ids=["A+G", "A", "cavity", "offset"],
+    [{}, {"hardening": False}, {"pressure": "cavity"}, {"alpha": 2.2, "beta": 1.5}, {"pressure": "state"},
+     {"pressure": "state", "onset_density": 0.8, "beta": 1.5}],
+    ids=["A+G", "A", "cavity", "offset", "state", "state-onset"],
 )
 def test_numba_master_curve_equals_numpy_twin(options):
     r_bar = np.concatenate([np.linspace(0.8061, 0.9999, 3001), [R1 - 1e-9, R1 + 1e-9]])
     law, (force, slope) = _kernel_master_curve(r_bar, **options)
-    modulus_ratio = law.E / (1 - law.nu**2) / law.yield_stress
-    twin = hydrostatic.scaled_force(
-        r_bar,
-        law.alpha,
-        law.beta,
-        law.hardening,
-        law.pressure,
-        modulus_ratio if law.pressure == "cavity" else None,
-    )
+    twin = hydrostatic.scaled_force(r_bar, **law.pressure_options)
     np.testing.assert_allclose(force, twin, rtol=2e-12, atol=1e-14)  # (M-8) is exact only absolutely
     h = 1e-7
-    curve = lambda r: hydrostatic.scaled_force(
-        r, law.alpha, law.beta, law.hardening, law.pressure, modulus_ratio
-    )  # noqa: E731
+    curve = lambda r: hydrostatic.scaled_force(r, **law.pressure_options)  # noqa: E731
     forward, backward = (curve(r_bar + h) - twin) / h, (twin - curve(r_bar - h)) / h
     smooth = np.abs(forward - backward) <= 1e-3 * np.abs(forward)  # away from kinks
     assert smooth.mean() > 0.99
@@ -247,7 +238,7 @@ def test_numba_master_curve_equals_numpy_twin(options):
 
 def test_numba_contact_area_keeps_relative_precision_at_tiny_strain():
     """The kernel's strain form of (M-7) resolves A_bar ~ 2 pi e where 1 - r_bar loses digits."""
-    law = FrenningLaw(10e9, 0.3, 100e6, 0.5e-3, hardening=False, alpha=1.0)
+    law = FrenningLaw(10e9, 0.3, 100e6, 0.5e-3, hardening=False, alpha=1.0, pressure="hardness")
     assert law.params[ALPHA] == 1.0 and law.params[BETA] == 0.0 and law.params[PRESSURE_MODEL] == 0
     r_bar = 1.0 - np.array([1e-12, 1e-9, 1e-6])
     strain = 1.0 - r_bar  # exact: the strain the kernel sees

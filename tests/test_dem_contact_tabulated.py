@@ -17,13 +17,15 @@ from dem_contact.tabulated import PHI_FLOOR, porosity_of, tabulate_master_curve
 E, RADIUS = 10e9, 0.5e-3
 OPTIONS = [
     (),
-    (("hardening", False),),
+    (("pressure", "hardness"),),
     (("pressure", "cavity"),),
+    (("pressure", "hardness"), ("hardening", False)),
     (("nu", 0.49), ("yield_stress", 200e6)),
     (("volumetric", "logarithmic"),),
-    (("alpha", 2.0), ("beta", 1.5)),
+    (("pressure", "hardness"), ("alpha", 2.0), ("beta", 1.5)),
+    (("onset_density", 0.85), ("beta", 2.0)),
 ]
-IDS = ["A+G", "A", "cavity", "stiff", "logarithmic", "offset"]
+IDS = ["default", "A+G", "cavity", "A", "stiff", "logarithmic", "offset", "state-onset"]
 
 
 @functools.lru_cache(maxsize=None)

@@ -13,7 +13,8 @@ E, RADIUS = 10e9, 0.5e-3
 
 
 def _particle_law(nu=0.3, sigma=200e6, **options):
-    return FrenningLaw(E, nu, sigma, RADIUS, variant="particle", **options)
+    """The paper's Model A+G unless ``pressure`` says otherwise (the note's numbers are for it)."""
+    return FrenningLaw(E, nu, sigma, RADIUS, variant="particle", **({"pressure": "hardness"} | options))
 
 
 @pytest.mark.parametrize("volumetric", ["quadratic", "simo_hughes", "logarithmic"])
@@ -53,10 +54,11 @@ def test_fixed_point_iteration_cycles_near_full_density_but_the_linearised_updat
     assert newton[-1] == pytest.approx(exact, rel=1e-14)
 
 
+@pytest.mark.parametrize("pressure", ["hardness", "state"])
 @pytest.mark.parametrize("case", [(0.3, 200e6), (0.3, 100e6), (0.49, 200e6), (0.45, 100e6)])
-def test_linearised_update_tracks_a_gradual_compression_where_fixed_point_iteration_fails(case):
+def test_linearised_update_tracks_a_gradual_compression_where_fixed_point_iteration_fails(case, pressure):
     """Compress the cell from rho = 1 to 0.77 in 2300 steps, one update per step."""
-    law = _particle_law(*case)
+    law = _particle_law(*case, pressure=pressure)
     wall = np.linspace(1.0, 0.77, 2301)[1:] * RADIUS
     exact = law.equivalent_radius(wall)
     fixed_point = simple_cubic_updates(law, wall, RADIUS, False)

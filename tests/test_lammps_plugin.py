@@ -33,6 +33,7 @@ LAWS = {
     "frenning": FrenningLaw(**MATERIAL),
     "frenning_tabulated": tabulate(FrenningLaw(**MATERIAL)),
     "frenning_particle": FrenningLaw(**MATERIAL, variant="particle"),
+    "frenning_particle_model_ag": FrenningLaw(**MATERIAL, variant="particle", pressure="hardness"),
 }
 
 

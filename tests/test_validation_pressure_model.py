@@ -27,7 +27,8 @@ def test_bracketed_solve_is_an_independent_twin_of_the_frenning_law(case, harden
     The two differ only where the law switches to its bulk branch at porosity ε = 1e-6 (the twin
     at 1e-12): by at most the law's documented bound 4 r² κ ε (dem_contact.frenning).
     """
-    law = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, alpha=2.2, beta=1.4, hardening=hardening)
+    law = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, alpha=2.2, beta=1.4, hardening=hardening,
+                      pressure="hardness")
     curve = lambda r, phi: hydrostatic.scaled_force(np.maximum(r, hydrostatic.R_BAR_FULL_DENSITY), 2.2, 1.4, hardening)
     state = solve_hydrostatic(curve, RHO, case.bulk_ratio)
     force = state["scaled_force"] * case.force_scale
@@ -35,6 +36,21 @@ def test_bracketed_solve_is_an_independent_twin_of_the_frenning_law(case, harden
     switch_bound = 4.0 * wall**2 * case.bulk_modulus * law.full_density_porosity
     assert np.all(np.abs(force - law.wall_force(wall)) <= 1e-9 * force + switch_bound)
     np.testing.assert_allclose(state["radius_ratio"], law.equivalent_radius(wall) / case.radius, rtol=1e-6)
+
+
+@pytest.mark.parametrize("case", HYDROSTATIC_CASES, ids=lambda c: c.name)
+def test_prototype_is_an_independent_twin_of_the_default_state_pressure_law(case):
+    """(P-1): the numpy prototype (own master curve, own bisection) gives the default FrenningLaw's force,
+    up to the law's documented bulk-switch bound 4 r² κ ε."""
+    law = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius)
+    parameters = {name: getattr(law, name) for name in ("hardness", "softening", "exponent", "beta", "onset_density")}
+    twin = ProposedLaw(case.E, case.nu, case.yield_stress, case.radius, **parameters)
+    wall = np.linspace(0.55, 0.9999, 600) * case.radius
+    force = twin.wall_force(wall)
+    switch_bound = 4.0 * wall**2 * case.bulk_modulus * law.full_density_porosity
+    assert np.all(np.abs(force - law.wall_force(wall)) <= 1e-9 * force + switch_bound)
+    plastic = twin.state(wall)["porosity"] > 10 * law.full_density_porosity  # the law is exact up to its switch
+    np.testing.assert_allclose(twin.equivalent_radius(wall)[plastic], law.equivalent_radius(wall)[plastic], rtol=1e-8)
 
 
 def test_solution_satisfies_the_elastic_correction_s5():
@@ -95,7 +111,7 @@ def test_dense_force_continues_linearly_below_half_volume():
 
 def test_particle_variant_solve_reproduces_the_hydrostatic_law_on_hydrostatic_walls():
     case = Case(0.3, 100e6)
-    law = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, alpha=2.1, beta=1.3)
+    law = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, alpha=2.1, beta=1.3, pressure="hardness")
     walls = np.repeat(RHO[:, None] * case.radius, 3, axis=1)
     forces = particle_forces(master_curve_of("Model A+G", {"alpha": 2.1, "beta": 1.3}), walls, case)
     wall = RHO * case.radius

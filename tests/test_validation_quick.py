@@ -4,30 +4,30 @@ This is the accuracy regression test of the contact laws against the committed F
 (``validation/data/fem/``): the same calibration and error measures as ``python -m validation``
 (:mod:`validation.hydrostatic_comparison`), for the laws that carry the report's verdicts. A change
 in ``dem_contact`` (formulas, the R_eq solve, the bulk branch) or in the dataset that moves the
-errors past the accepted bounds fails here. The goal of issue 6 is 5 % median and 10 % maximum
-over ρ ∈ [0.78, 0.98] on held-out data, and better than every baseline above D = 0.9. The proposal
-(P-1) meets it (measured with the n = 16–24 files: median 1.8–3.5 %, maximum 7–9 %) and is held
-to it. Model A+G misses the goal (median 5–7 %, maximum 15–22 %) and is held to the bounds it was
-accepted with (REPORT.md), so it cannot silently get worse.
+errors past the accepted bounds fails here. The accuracy goal is 5 % median and 10 % maximum
+over ρ ∈ [0.78, 0.98] on held-out data, and better than every baseline above D = 0.9. The default
+law (the state-dependent pressure P-1 with its shipped calibration) meets it (median 1.5–3.1 %,
+maximum 6.1–7.5 %) and is held to it. Model A+G misses the goal (median 5–7 %, maximum 11–20 %)
+and is held to the bounds it was accepted with (REPORT.md), so it cannot silently get worse.
 """
 
 import numpy as np
 import pytest
 
 from validation.calibration import calibrate
-from validation.candidates import candidate
+from validation.candidates import DEFAULT_LAW, candidate
 from validation.cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING
 from validation.fem_data import DATA_DIR, convergence
 from validation.hydrostatic_comparison import error_rows, fem_uncertainty, hydrostatic_curves
 from validation.study_fem_dataset import RATE_LEVEL, RATE_PERIODS
 
-PROPOSED_ACCEPTED = (0.05, 0.10)
-"""Held-out (median, maximum) error bounds of the proposal (P-1): the goal of issue 6."""
+DEFAULT_ACCEPTED = (0.05, 0.10)
+"""Held-out (median, maximum) error bounds of the default law (P-1): the accuracy goal."""
 MODEL_A_G_ACCEPTED = (0.07, 0.25)
 """Held-out (median, maximum) error bounds Model A+G (calibrated α, β) was accepted with."""
 BASELINES = ("Storåkers", "Thornton–Ning", "Truncated geometry",  # α calibrated like the law's
              "Storåkers (α=3)", "Thornton–Ning (p_y=3σy)", "Truncated geometry (α=3)")  # textbook values
-LAWS = ("Model A+G", "Proposed (P-1)") + BASELINES
+LAWS = ("Model A+G", DEFAULT_LAW) + BASELINES
 
 
 @pytest.fixture(scope="module")
@@ -52,12 +52,12 @@ def test_calibration_uses_only_the_training_cases(comparison):
 
 
 @pytest.mark.parametrize("case", HELD_OUT, ids=lambda c: c.name)
-def test_proposed_pressure_law_within_accepted_bounds_on_held_out_cases(comparison, case):
+def test_default_law_within_accepted_bounds_on_held_out_cases(comparison, case):
     _, _, table = comparison
-    row = table[("Proposed (P-1)", case.name)]
+    row = table[(DEFAULT_LAW, case.name)]
     assert row["rows"] > 100
-    assert row["median"] <= PROPOSED_ACCEPTED[0], row
-    assert row["max"] <= PROPOSED_ACCEPTED[1], row
+    assert row["median"] <= DEFAULT_ACCEPTED[0], row
+    assert row["max"] <= DEFAULT_ACCEPTED[1], row
     for baseline in BASELINES:
         other = table[(baseline, case.name)]
         assert row["median_dense"] < other["median_dense"], (baseline, row, other)

@@ -3,13 +3,12 @@
 ``python -m validation`` (or :func:`run_validation`) runs every stage and writes
 ``validation/REPORT.md``; the stages are importable on their own (:mod:`.hydrostatic_comparison`,
 :mod:`.triaxial_comparison`, :mod:`.error_vs_cost`, :mod:`.stability_matrix`, :mod:`.snapshots`).
-:class:`ProposedLaw` is the prototype state-dependent pressure law (P-1) of
-:mod:`.pressure_model`. The ``bench_*`` and ``study_*`` scripts belong to the packages they measure.
+:mod:`.default_law` calibrates the default ``FrenningLaw`` (the state-dependent pressure P-1) on the
+committed FEM dataset; :mod:`.pressure_model` is its independent numpy twin, used by the tests.
+The ``bench_*`` and ``study_*`` scripts belong to the packages they measure.
 """
 
 from .cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING, Case
 from .pipeline import run_validation
-from .pressure_model import ProposedLaw, proposed_master_curve
 
-__all__ = ["Case", "HELD_OUT", "HYDROSTATIC_CASES", "ProposedLaw", "TRAINING", "proposed_master_curve",
-           "run_validation"]
+__all__ = ["Case", "HELD_OUT", "HYDROSTATIC_CASES", "TRAINING", "run_validation"]

@@ -262,7 +262,7 @@ def note_table():
     }
     rho = np.array([0.95, 0.90, 0.85, 0.82, 0.81, 0.805, 0.80, 0.795, 0.79, 0.78, 0.77])
     deviation = max(
-        np.max(np.abs(FrenningLaw(E, nu, s, RADIUS).wall_force(rho * RADIUS) / v - 1))
+        np.max(np.abs(FrenningLaw(E, nu, s, RADIUS, pressure="hardness").wall_force(rho * RADIUS) / v - 1))
         for (nu, s), v in note.items()
     )
     print(

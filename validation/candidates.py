@@ -1,11 +1,13 @@
-"""The contact laws judged against the FEM: the Frenning models, the proposal, and the baselines.
+"""The contact laws judged against the FEM: the Frenning models (the default one first), and the baselines.
 
 A :class:`Candidate` builds, for one :class:`~validation.cases.Case`, an object with the
 ``wall_force(wall_distance)`` method of the ``dem_contact`` laws (the face force [N] of one
 particle between six walls at ``wall_distance`` from its centre). Its ``free`` parameters are
 calibrated on the training cases (:mod:`validation.calibration`); the others keep their
-``defaults``. Baselines get the same chance: their pressure ratio α is calibrated too, and each is
-also listed with its textbook value.
+``defaults``. The default law (:data:`DEFAULT_LAW`, ``FrenningLaw(E, nu, yield_stress, radius)``) is
+not refitted here: its parameters are the shipped calibration of :mod:`validation.default_law`,
+fitted on the same training cases. Baselines get the same chance: their pressure ratio α is
+calibrated too, and each is also listed with its textbook value.
 """
 
 from dataclasses import dataclass, field
@@ -13,8 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dem_contact import FrenningLaw, StorakersLaw, ThorntonNingLaw, TruncatedGeometryLaw
+from dem_contact.frenning import calibrated_parameters
 
-from .pressure_model import ProposedLaw
+DEFAULT_LAW = "Frenning (P-1, default)"
+"""Row label of ``FrenningLaw(E, nu, yield_stress, radius)``: the state-dependent pressure (P-1)."""
 
 
 @dataclass(frozen=True)
@@ -25,7 +29,7 @@ class Candidate:
     ----------
     name : str
         Row label in the error tables.
-    kind : {"frenning", "proposed", "baseline"}
+    kind : {"frenning", "baseline"}
         Family (baselines are what the law must beat above D = 0.9).
     build : callable
         ``build(case, **parameters)`` → law object with ``wall_force``.
@@ -61,8 +65,8 @@ def _frenning(hardening, pressure="hardness"):
     return build
 
 
-def _proposed(case, **parameters):
-    return ProposedLaw(case.E, case.nu, case.yield_stress, case.radius, **parameters)
+def _default(case, **parameters):
+    return FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, pressure="state", **parameters)
 
 
 def _storakers(case, alpha):
@@ -80,6 +84,7 @@ def _truncated(case, alpha):
 ALPHA_BOUNDS = (0.5, 12.0)
 
 CANDIDATES = (
+    Candidate(DEFAULT_LAW, "frenning", _default, calibrated_parameters()),
     Candidate("Model A+G (α=3, β=1)", "frenning", _frenning(True), {"alpha": 3.0, "beta": 1.0}),
     Candidate("Model A", "frenning", _frenning(False), {"alpha": 3.0}, ("alpha",),
               {"alpha": ALPHA_BOUNDS}),
@@ -88,11 +93,6 @@ CANDIDATES = (
     Candidate("Model A+G, cavity pressure", "frenning", _frenning(True, "cavity"),
               {"alpha": 3.0, "beta": 1.0}, ("alpha", "beta"),
               {"alpha": ALPHA_BOUNDS, "beta": (0.0, 3.0)}),
-    Candidate("Proposed (P-1)", "proposed", _proposed,
-              {"hardness": 2.84, "softening": 0.82, "exponent": 0.7, "beta": 1.0, "onset_density": 0.9},
-              ("hardness", "softening", "beta", "onset_density"),
-              {"hardness": (1.5, 4.0), "softening": (0.2, 3.0), "beta": (0.2, 3.0),
-               "onset_density": (0.6, 0.98)}),
     Candidate("Storåkers (α=3)", "baseline", _storakers, {"alpha": 3.0}),
     Candidate("Storåkers", "baseline", _storakers, {"alpha": 3.0}, ("alpha",), {"alpha": ALPHA_BOUNDS}),
     Candidate("Thornton–Ning (p_y=3σy)", "baseline", _thornton_ning, {"alpha": 3.0}),

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .candidates import DEFAULT_LAW
 from .cases import ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES
 from .dem_runs import compaction, dem_law, packing
 from .fem_data import convergence, read_index
@@ -111,16 +112,20 @@ def law_rows(hydrostatic_result, repeats=5, n_contacts=200_000):
     case = HELD_OUT[0]
     calibrated = hydrostatic_result.calibrations
     a_g = calibrated["Model A+G"].parameters
-    exact = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, alpha=a_g["alpha"], beta=a_g["beta"])
+    exact = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius, alpha=a_g["alpha"], beta=a_g["beta"],
+                        pressure="hardness")
+    default = FrenningLaw(case.E, case.nu, case.yield_stress, case.radius)
     kernels = {
         "Hertz": HertzLaw(case.E, case.nu, case.radius),
         "Storåkers": candidate("Storåkers").law(case, calibrated["Storåkers"].parameters),
         "Thornton–Ning": candidate("Thornton–Ning").law(case, calibrated["Thornton–Ning"].parameters),
         "Truncated geometry": candidate("Truncated geometry").law(case, calibrated["Truncated geometry"].parameters),
         "Model A+G (exact, hydrostatic R_eq solve)": exact,
-        "Model A+G (exact, per-particle R_eq)": FrenningLaw(case.E, case.nu, case.yield_stress, case.radius,
-                                                            alpha=a_g["alpha"], beta=a_g["beta"], variant="particle"),
+        "Model A+G (exact, per-particle R_eq)": FrenningLaw(**(exact.arguments | {"variant": "particle"})),
         "Model A+G (tabulated)": tabulate(exact),
+        f"{DEFAULT_LAW} (exact, hydrostatic R_eq solve)": default,
+        f"{DEFAULT_LAW} (exact, per-particle R_eq)": FrenningLaw(**(default.arguments | {"variant": "particle"})),
+        f"{DEFAULT_LAW} (tabulated)": tabulate(default),
     }
     costs = law_costs(kernels, n_contacts, repeats)
     errors = {row["law"]: [] for row in hydrostatic_result.rows}
@@ -133,18 +138,14 @@ def law_rows(hydrostatic_result, repeats=5, n_contacts=200_000):
                 "Truncated geometry": "Truncated geometry",
                 "Model A+G (exact, hydrostatic R_eq solve)": "Model A+G",
                 "Model A+G (exact, per-particle R_eq)": "Model A+G",
-                "Model A+G (tabulated)": "Model A+G"}
+                "Model A+G (tabulated)": "Model A+G",
+                **{f"{DEFAULT_LAW} ({kind})": DEFAULT_LAW for kind in (
+                    "exact, hydrostatic R_eq solve", "exact, per-particle R_eq", "tabulated")}}
     rows = []
     for name, ns in costs.items():
         median, largest = pooled.get(error_of.get(name, ""), (np.nan, np.nan))
         rows.append({"system": "law", "case": "held-out", "label": name, "setting": "",
                      "source": "timed here", "cost": ns, "cost_unit": "ns/eval",
-                     "error_median": median, "error_max": largest, "reference": "FEM"})
-    if "Proposed (P-1)" in pooled:
-        median, largest = pooled["Proposed (P-1)"]
-        rows.append({"system": "law", "case": "held-out", "label": "Proposed (P-1) (if tabulated)",
-                     "setting": "", "source": "cost of the tabulated Frenning law",
-                     "cost": costs["Model A+G (tabulated)"], "cost_unit": "ns/eval",
                      "error_median": median, "error_max": largest, "reference": "FEM"})
     return rows
 
@@ -215,7 +216,8 @@ def dt_study_prefix(rows):
 
 LAW_MARKERS = {"Hertz": "x", "Storåkers": "s", "Thornton–Ning": "D", "Truncated geometry": "^",
                "Model A+G (exact, hydrostatic R_eq solve)": "o", "Model A+G (exact, per-particle R_eq)": "P",
-               "Model A+G (tabulated)": "*", "Proposed (P-1) (if tabulated)": "*"}
+               "Model A+G (tabulated)": "*", f"{DEFAULT_LAW} (exact, hydrostatic R_eq solve)": "o",
+               f"{DEFAULT_LAW} (exact, per-particle R_eq)": "P", f"{DEFAULT_LAW} (tabulated)": "*"}
 
 
 def _fem_panel(axis, rows):

@@ -31,16 +31,15 @@ import numpy as np
 from dem_contact import hydrostatic
 
 from .calibration import calibrate, law_force, relative_errors, CaseErrors
-from .candidates import CANDIDATES
+from .candidates import CANDIDATES, DEFAULT_LAW
 from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, RADIUS, TRAINING, Case
 from .fem_data import convergence, dataset_curve, discrete_radius_scale
 from .plotting import LAW_STYLES, case_style, pyplot, save
-from .pressure_model import proposed_master_curve
 from .study_fem_dataset import richardson
 
 RIGID_PLASTIC = ("rigid_plastic_hydrostatic_nu0.30_sy10", Case(0.3, 10e6))
 """The dataset's E/σy = 1000 hydrostatic run: the rigid-plastic limit of the R_eq collapse."""
-MAIN_LAWS = ("Model A+G (α=3, β=1)", "Model A+G", "Proposed (P-1)", "Storåkers",
+MAIN_LAWS = ("Model A+G (α=3, β=1)", "Model A+G", DEFAULT_LAW, "Storåkers",
              "Thornton–Ning", "Truncated geometry")
 """Laws drawn in the per-case figures (all are in the tables)."""
 
@@ -257,20 +256,20 @@ def _r_bar_grid():
 def _master_curves(calibrations):
     """r̄ and (label, style, f = F̄/σy) of the rigid-plastic master curves of the Frenning models.
 
-    The proposal depends on E*/σy through its elastic–plastic onset: drawn for ν = 0.3 at
+    The default law (P-1) depends on E*/σy through its elastic–plastic onset: drawn for ν = 0.3 at
     σy = 100 MPa (solid) and 200 MPa (dashed).
     """
     r = _r_bar_grid()
     a_g = calibrations["Model A+G"].parameters
     curves = [("Model A+G (α=3, β=1)", LAW_STYLES["Model A+G (α=3, β=1)"], hydrostatic.scaled_force(r, 3.0, 1.0)),
               ("Model A+G", LAW_STYLES["Model A+G"], hydrostatic.scaled_force(r, a_g["alpha"], a_g["beta"]))]
-    p1 = dict(calibrations["Proposed (P-1)"].parameters)
-    porosity = 1.0 - np.pi / (6.0 * r**3)
+    parameters = calibrations[DEFAULT_LAW].parameters
     for sy, dash in ((100e6, "-"), (200e6, "--")):
-        ratio = 10e9 / (1 - 0.3**2) / sy
-        style = {**LAW_STYLES["Proposed (P-1)"], "linestyle": dash}
-        curves.append((f"Proposed (P-1), E*/σy={ratio:.0f}", style,
-                       proposed_master_curve(r, porosity, ratio, **p1)[0]))
+        case = Case(0.3, sy)
+        law = _candidate(DEFAULT_LAW).law(case, parameters)
+        style = {**LAW_STYLES[DEFAULT_LAW], "linestyle": dash}
+        curves.append((f"{DEFAULT_LAW}, E*/σy={case.modulus_ratio:.0f}", style,
+                       hydrostatic.scaled_force(r, **law.pressure_options)))
     return r, curves
 
 

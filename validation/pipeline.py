@@ -110,7 +110,7 @@ def dataset_status(data_dir):
 
 def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
     """Run every stage and write the report; returns the path of ``REPORT.md``."""
-    from . import error_vs_cost, hydrostatic_comparison, report, snapshots, stability_matrix
+    from . import default_law, error_vs_cost, hydrostatic_comparison, report, snapshots, stability_matrix
     from . import triaxial_comparison
     from .hydrostatic_comparison import hydrostatic_curves
 
@@ -139,6 +139,7 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
         curves = hydrostatic_curves(data_dir, fallback=coarse)
         hydro = stages.run("hydrostatic comparison", lambda: hydrostatic_comparison.compare(
             curves, figures_dir, data_dir, log=log))
+        profile = stages.run("default law: onset profile", lambda: default_law.onset_profile(curves))
         triax = stages.run("triaxial comparison", lambda: triaxial_comparison.compare(
             hydro.calibrations, data_dir, figures_dir, work_dir / "fem", mode.triaxial_level))
         cost = stages.run("error against cost", lambda: error_vs_cost.study(
@@ -151,7 +152,7 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
             mode=mode.name, data_dir=data_dir, present=present, missing=missing, hydrostatic=hydro,
             triaxial=triax, cost_rows=cost[0], cost_figure=cost[2], matrix=matrix,
             snapshots=pictures, stage_times=stages.times, load_before=load_before,
-            total_time=time.perf_counter() - started, figures_dir=figures_dir)
+            total_time=time.perf_counter() - started, figures_dir=figures_dir, onset_profile=profile)
         path = stages.run("report", lambda: report.write(context, report_path))
     finally:
         if temporary is not None:

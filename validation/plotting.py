@@ -5,7 +5,7 @@ LAW_STYLES = {
     "Model A": {"color": "k", "linestyle": "--"},
     "Model A+G": {"color": "k", "linestyle": "-"},
     "Model A+G, cavity pressure": {"color": "#17becf", "linestyle": "-."},
-    "Proposed (P-1)": {"color": "#d62728", "linestyle": "-"},
+    "Frenning (P-1, default)": {"color": "#d62728", "linestyle": "-"},
     "Storåkers": {"color": "#2ca02c", "linestyle": "--"},
     "Storåkers (α=3)": {"color": "#2ca02c", "linestyle": ":"},
     "Thornton–Ning": {"color": "#9467bd", "linestyle": "--"},

@@ -1,4 +1,9 @@
-"""A state-dependent contact pressure for the hydrostatic law: the prototype the FEM data supports.
+"""The state-dependent contact pressure (P-1) in plain numpy: the independent twin of the default law.
+
+``dem_contact.FrenningLaw(pressure="state")``, the default law, computes (P-1) in numba kernels
+and solves (M-31) by safeguarded Newton in ln φ; this module computes the same law from its own
+closed forms and solves by plain bisection, so the tests can check one against the other
+(``tests/test_validation_pressure_model.py``). It was the prototype the FEM data led to.
 
 model.md §6.1 (EVIDENCE) expects p/σy to be a function of the contact state, not a constant α.
 The FEM octants show three regimes of the mean pressure on the volume-conserving contact area
@@ -216,7 +221,7 @@ class ProposedLaw:
         self.softening = checks.positive("softening", softening)
         self.exponent = checks.positive("exponent", exponent)
         self.beta = checks.non_negative("beta", beta)
-        self.onset_density = checks.in_range("onset_density", onset_density, np.pi / 6.0, 1.0)
+        self.onset_density = checks.in_range("onset_density", onset_density, np.pi / 6.0, 1.0, low_open=False)
         self.volumetric = checks.choice("volumetric", volumetric, bulk.VOLUMETRIC_FUNCTIONS)
         self.modulus_ratio = E / (1.0 - nu**2) / yield_stress
         self.bulk_ratio = bulk.bulk_modulus(E, nu) / yield_stress

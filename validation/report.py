@@ -16,8 +16,7 @@ import numpy as np
 from densecontact import __version__
 from densecontact.io import atomic_write_text
 
-from .candidates import CANDIDATES
-from .candidates import candidate as candidate_named
+from .candidates import CANDIDATES, DEFAULT_LAW
 from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, TRAINING
 from .study_fem_dataset import LOADING_PERIODS, RATE_BAND_FACTOR, RATE_LEVEL, RATE_PERIODS, RATE_SAFETY
 
@@ -45,6 +44,7 @@ class Context:
     load_before: tuple
     total_time: float
     figures_dir: Path
+    onset_profile: list
 
 
 def _pct(value, digits=1):
@@ -97,27 +97,32 @@ before the run {load} (1, 5, 15 min). Every number and figure below comes from t
 
 
 def summary_section(context):
-    """The goal of issue 6 checked, in plain words with the numbers (derived from the tables)."""
+    """The accuracy goal checked for the default law, in plain words with the numbers (from the tables)."""
     result = context.hydrostatic
+    default_met, default_text = goal_verdict(result, DEFAULT_LAW)
     a_g_met, a_g_text = goal_verdict(result, "Model A+G")
-    p1_met, p1_text = goal_verdict(result, "Proposed (P-1)")
     lo, hi = ERROR_WINDOW
-    lines = [f"- {s}" for s in a_g_text] + [f"- {s}" for s in p1_text]
-    verdict = ("Model A+G **meets** the goal." if a_g_met else
-               "Model A+G (α, β calibrated) **misses** the goal" + (
-                   "; the state-dependent pressure (P-1) proposed in §1 **meets** it." if p1_met else
-                   "; the proposed state-dependent pressure (P-1) of §1 misses it too, by less (details below)."))
-    return f"""## Summary: the goal of issue 6
+    lines = [f"- {s}" for s in default_text] + [f"- {s}" for s in a_g_text]
+    alpha3 = [r["median"] for r in _rows_for(result, "Model A+G (α=3, β=1)", HELD_OUT)]
+    paper = (f" With the paper's α = 3, β = 1 Model A+G is {_pct(min(alpha3), 0)}–{_pct(max(alpha3), 0)} too stiff "
+             "(median error on the held-out cases)." if alpha3 else "")
+    verdict = (("The default law **meets** the goal" if default_met else "The default law **misses** the goal")
+               + ("; Model A+G with calibrated α, β meets it too." if a_g_met else
+                  "; Model A+G with calibrated α, β misses it.") + paper)
+    return f"""## Summary: the default law against the accuracy goal
 
-Goal: Model A+G within {GOAL_MEDIAN:.0%} median and {GOAL_MAX:.0%} maximum relative force error of the
-FEM over ρ ∈ [{lo}, {hi}] for the hydrostatic cases on held-out data (calibrated on
-{len(TRAINING)} training cases), and better than every baseline above D = {DENSE}. {verdict}
+Goal: the default law `FrenningLaw(E, nu, yield_stress, radius)`, i.e. the state-dependent pressure
+(P-1) with the parameters shipped in `dem_contact/data/frenning_defaults.json` (fitted on the
+{len(TRAINING)} training cases by `python -m validation.default_law`), within {GOAL_MEDIAN:.0%} median and
+{GOAL_MAX:.0%} maximum relative force error of the FEM over ρ ∈ [{lo}, {hi}] on the held-out hydrostatic
+cases, and better than every baseline above D = {DENSE}. {verdict}
 
 {chr(10).join(lines)}
 
-The change the FEM data supports (§1, *The proposed pressure law*): replace the constant pressure
-ratio α by a contact-state-dependent mean pressure p/σy = min[p_c(x), p_s(ā)] (elastic–plastic
-onset, then geometric softening) and start the pore-closure confinement at a calibrated density D₀.
+Why (P-1) is the default (§1): the FEM's mean contact pressure is not a constant α σy; it rises
+while a small contact is partly elastic, falls as the flattened sphere spreads and rises again as
+confinement closes the pores, and (P-1) follows those three regimes with three fitted numbers.
+The paper's Model A+G stays available as `FrenningLaw(..., pressure="hardness", alpha=3.0, beta=1.0)`.
 """
 
 
@@ -201,34 +206,49 @@ def error_table(result, cases, dense=False):
 
 def calibration_table(result):
     rows = []
+    shipped = shipped_record()
     for candidate in CANDIDATES:
         calibration = result.calibrations[candidate.name]
+        if candidate.name == DEFAULT_LAW:
+            values = ("shipped: " + ", ".join(f"{k} = {calibration.parameters[k]:.4g}" for k in shipped["free"])
+                      + " (fixed: " + ", ".join(f"{k} = {v:.4g}" for k, v in shipped["fixed"].items()) + ")")
+            rows.append([candidate.name, values, f"{shipped['rms_log_error']:.3f}"])
+            continue
         values = ", ".join(f"{k} = {calibration.parameters[k]:.4g}" for k in candidate.free) or "(not calibrated)"
         rms = f"{calibration.rms_log_error:.3f}" if candidate.free else "–"
         rows.append([candidate.name, values, rms])
     return _table(["law", "calibrated on the training cases", "RMS ln(F_law/F_FEM), training"], rows)
 
 
+def shipped_record():
+    """The defaults file of the default law (parameters, what was free and fixed, the fit's error)."""
+    import json
+
+    from .default_law import SHIPPED
+
+    return json.loads(SHIPPED.read_text())
+
+
 def resolvability_table(result):
     rows = []
     for case in HYDROSTATIC_CASES:
         try:
-            a_g, p1 = result.row("Model A+G", case.name), result.row("Proposed (P-1)", case.name)
+            a_g, p1 = result.row("Model A+G", case.name), result.row(DEFAULT_LAW, case.name)
         except KeyError:
             continue
         rows.append([case.label, a_g["fem_source"], _pct(a_g["fem_uncertainty_median"]),
                      _pct(a_g["resolvable_fraction"], 0), _pct(p1["resolvable_fraction"], 0)])
     return _table(["case", "FEM", "FEM uncertainty (median)", "rows resolvable, Model A+G",
-                   "rows resolvable, P-1"], rows)
+                   "rows resolvable, default (P-1)"], rows)
 
 
 def hydrostatic_section(context, report_dir):
     result = context.hydrostatic
     collapse = result.collapse
     _, a_g_text = goal_verdict(result, "Model A+G")
-    _, p1_text = goal_verdict(result, "Proposed (P-1)")
+    _, p1_text = goal_verdict(result, DEFAULT_LAW)
     _, default_text = goal_verdict(result, "Model A+G (α=3, β=1)")
-    p1 = result.calibrations["Proposed (P-1)"].parameters
+    p1 = result.calibrations[DEFAULT_LAW].parameters
     figures = result.figures
     offset = collapse.get("rigid_plastic_offset", float("nan"))
     rigid_text = ("" if not np.isfinite(offset) else
@@ -254,12 +274,7 @@ def hydrostatic_section(context, report_dir):
     profile = "; ".join(f"D = {d:g}: {m:.2f} ({lo:.2f}–{hi:.2f})" for d, (m, lo, hi) in result.pressure_profile.items())
     alpha3 = [r["median"] for r in _rows_for(result, "Model A+G (α=3, β=1)", HELD_OUT)]
     alpha3 = f"{_pct(min(alpha3), 0)}–{_pct(max(alpha3), 0)}" if alpha3 else "n/a"
-    bounds = candidate_named("Proposed (P-1)").bounds
-    at_bound = [k for k, (low, high) in bounds.items() if np.isclose(p1[k], low) or np.isclose(p1[k], high)]
-    bound_note = (f" ({', '.join(at_bound)} calibrated to the edge of {'its' if len(at_bound) == 1 else 'their'} "
-                  "range: the fit would push it further, so that parameter is not determined by these data; "
-                  "D₀ at its lower edge means the confinement term acts from the first contacts on)"
-                  if at_bound else "")
+    profile_text = onset_text(context.onset_profile)
     lo, hi = ERROR_WINDOW
     return f"""## 1. Hydrostatic comparison: the law against the eight FEM octants
 
@@ -326,31 +341,36 @@ loading, the change being first order in the rate) and by {RATE_SAFETY:g} (finer
 
 {_figure(context, figures['errors'], 'Relative force error against ρ per case (grey bands: ±5 %, ±10 %)', report_dir)}
 
-### The proposed pressure law (P-1) and what should move into `dem_contact`
+### The default law: the state-dependent pressure (P-1)
 
-`validation/pressure_model.py` prototypes the state-dependent mean contact pressure that the FEM
-data supports; it keeps the geometry (Ā of (M-10)/(M-16)), the R_eq correction (M-31) and the bulk
-branch (M-33) of the Frenning law and changes only the pressure:
+`FrenningLaw(E, nu, yield_stress, radius)` keeps the geometry (Ā of (M-10)/(M-16)), the R_eq
+correction (M-31) and the bulk branch (M-33) of the Frenning law and replaces its constant
+pressure by (P-1) (docs/model.md):
 
     f(r̄) = F̄/σy = max{{ min[p_c(x), p_s(ā)] Ā(r̄),  4 r̄² Σ_G/σy }}              (P-1)
     p_c(x) = max{{(2/3)[1 + ln(x/3)], min(4x/(3π), 1.1)}},   x = (E*/σy) ā,  ā = √(Ā/π)
     p_s(ā) = h [1 − exp(−k ā^(−m))]
     Σ_G/σy = β (2/3) ln[(1 − D₀)/(1 − D)]  for D > D₀,   D = π/(6 r̄³)
 
-calibrated here to h = {p1['hardness']:.4g}, k = {p1['softening']:.4g}, m = {p1['exponent']:.3g} (fixed, Jackson &
-Green's value), β = {p1['beta']:.4g}, D₀ = {p1['onset_density']:.4g}{bound_note}. To integrate it:
-
-1. in `dem_contact/_master_curve_kernels.py`, a third pressure model next to `hardness` and
-   `cavity` (`_frenning_layout.PRESSURE_MODELS`): p = min(p_c(x), p_s(ā)) with three new parameter
-   slots (h, k, m; E*/σy is already `MODULUS_RATIO`), and its slope for `master_curve`;
-2. the hardening branch generalised from "after impingement, offset g" to "for D > D₀":
-   β (8/3) r̄² ln[(1 − D₀)/φ] with a slot for D₀ (D₀ = D(r̄₁) with g recovers today's Model A+G);
-3. the numpy twin in `dem_contact.hydrostatic.scaled_force`, `FrenningLaw(..., pressure="state",
-   onset_density=...)` with validated ranges (h > 0, k > 0, m > 0, β ≥ 0, π/6 < D₀ < 1), and the
-   tabulated path (`tabulate` already tables any master curve the kernels compute).
-   `validation/pressure_model.py` is the independent twin for the tests: its bracketed solve equals
-   `FrenningLaw.wall_force` to 3·10⁻⁴ for Models A and A+G (`tests/test_validation_pressure_model.py`).
+with the shipped h = {p1['hardness']:.4g}, k = {p1['softening']:.4g}, β = {p1['beta']:.4g} (fitted on the training cases),
+m = {p1['exponent']:.3g} (fixed: Jackson & Green's value; h, k and m are nearly degenerate on these data) and
+D₀ = {p1['onset_density']:.4g} = π/6 (fixed: the cell's density at first contact). {profile_text} β comes out
+within {_pct(abs(p1['beta'] - 1.0))} of the hollow sphere's 1 of (M-27) without being told. The kernels (numba, the LAMMPS
+plug-in, the tabulated law) and the numpy twins are checked against each other in the tests; the
+plain-numpy bisection of `validation/pressure_model.py` is the law's independent twin.
 """
+
+
+def onset_text(profile):
+    """The onset-density profile in one sentence: the training error at fixed D₀ (h, k, β refitted)."""
+    if not profile:
+        return ""
+    parts = ", ".join(f"{row['rms_log_error']:.4f} at D₀ = {row['onset_density']:.3g}" for row in profile)
+    falls = all(b["rms_log_error"] < a["rms_log_error"] for a, b in zip(profile, profile[1:]))
+    return (f"Refitting h, k, β at fixed D₀ gives the training RMS of ln(F_law/F_FEM) {parts}: "
+            + ("it falls monotonically all the way down to π/6, so the data put D₀ at the physical end of its "
+               "range, and it is fixed there rather than left to a bound of the fit." if falls else
+               "it does **not** fall monotonically towards π/6 in this run; the fixed D₀ should be revisited."))
 
 
 def triaxial_section(context, report_dir):
@@ -480,8 +500,6 @@ def limits_section(context):
         "The calibration is a least-squares fit of ln F over ρ ∈ [0.78, 0.98] on four cases; the held-out "
         "cases share their materials' ranges (ν 0.3–0.49, E/σy 50–100): extrapolation to E/σy ≫ 100 "
         "(the rigid-plastic limit) is not tested by the error table.",
-        "The proposal (P-1) is a numpy prototype: no numba kernel, no tabulated fast path, its cost in §3 "
-        "is that of the tabulated Frenning law it would use.",
         "Triaxial paths: only the two local variants of the hydrostatic law are evaluated; a law that "
         "couples a particle's contacts (model.md §9.4, Option S) is not implemented.",
         "The DEM time-step and rate study uses 200 spheres in quick mode: its P(D) differences of a few "
@@ -490,7 +508,7 @@ def limits_section(context):
         "number from exceeding ≈ 0.002; `--full` uses 2000 spheres.",
         "Where the held-out maximum errors sit: " + "; ".join(
             f"{law} at ρ = " + ", ".join(f"{r['rho_of_max']:.3f}" for r in _rows_for(result, law, HELD_OUT))
-            for law in ("Model A+G", "Proposed (P-1)"))
+            for law in ("Model A+G", DEFAULT_LAW))
         + ". ρ ≈ 0.98 is the first contact (few elements touch the wall; the FEM levels differ most "
           "there), ρ ≈ 0.80–0.85 impingement and the start of pore closure.",
     ]

@@ -50,6 +50,7 @@ from densecontact import DivergenceError
 from fem_reference import force_smoothness
 from fem_reference.quality import LIMITS as QUALITY_LIMITS
 
+from .candidates import DEFAULT_LAW
 from .cases import HYDROSTATIC_CASES, RADIUS, Case
 from .hydrostatic_comparison import write_csv
 
@@ -253,25 +254,22 @@ def tabulated_checks(law, case, rho):
 
 
 def law_rows(calibrations):
-    """Calibrated Model A+G, its defaults and the proposal on every case, ρ = 1 → 0.5; bad input."""
-    from .candidates import candidate
-
+    """The default law, calibrated Model A+G and the paper's constants on every case, ρ = 1 → 0.5; bad input."""
     rho = np.linspace(1.0, 0.5, 5001)
     rows = []
     a_g = calibrations["Model A+G"].parameters
     for case in HYDROSTATIC_CASES:
         for label, options in (("Model A+G calibrated", {"alpha": a_g["alpha"], "beta": a_g["beta"]}),
-                               ("Model A+G α=3, β=1", {})):
+                               ("Model A+G α=3, β=1", {"alpha": 3.0, "beta": 1.0})):
             rows.append(attempt("law", case.label, f"{label}, ρ 1 → 0.5",
                                 lambda options=options, case=case: FrenningLaw(
-                                    case.E, case.nu, case.yield_stress, case.radius, **options),
+                                    case.E, case.nu, case.yield_stress, case.radius, pressure="hardness", **options),
                                 lambda law, case=case: tabulated_checks(law, case, rho)))
-        parameters = calibrations["Proposed (P-1)"].parameters
-        rows.append(attempt("law", case.label, "Proposed (P-1), ρ 1 → 0.5",
-                            lambda case=case: candidate("Proposed (P-1)").law(case, parameters),
-                            lambda law, case=case: law_checks(law, case, rho)))
+        rows.append(attempt("law", case.label, f"{DEFAULT_LAW}, ρ 1 → 0.5",
+                            lambda case=case: FrenningLaw(case.E, case.nu, case.yield_stress, case.radius),
+                            lambda law, case=case: tabulated_checks(law, case, rho)))
     for label, build in (("ν = 0.5", lambda: FrenningLaw(10e9, 0.5, 100e6, RADIUS)),
-                         ("α = 0", lambda: FrenningLaw(10e9, 0.3, 100e6, RADIUS, alpha=0.0)),
+                         ("α = 0", lambda: FrenningLaw(10e9, 0.3, 100e6, RADIUS, alpha=0.0, pressure="hardness")),
                          ("σy = −1", lambda: FrenningLaw(10e9, 0.3, -1.0, RADIUS)),
                          ("wall distance NaN",
                           lambda: FrenningLaw(10e9, 0.3, 100e6, RADIUS).wall_force(np.array([np.nan])))):
@@ -295,8 +293,7 @@ def lattice_run(law, target_density, dt_safety=0.5, dt=None, rate=200.0):
 
 def lattice_checks(law, history):
     """(failures, summary): P = F(δ)/d², R_eq = R_eq,law, boundary work = 81 ∫F dδ."""
-    reference = law if law.variant == "hydrostatic" else FrenningLaw(
-        law.E, law.nu, law.yield_stress, law.radius, law.alpha, law.beta)
+    reference = law if law.variant == "hydrostatic" else FrenningLaw(**(law.arguments | {"variant": "hydrostatic"}))
     spacing = 2 * RADIUS * np.exp(-history["strain_xx"])
     force = reference.force(2 * RADIUS - spacing)
     pressure_error = float(np.max(np.abs(history["pressure"] - force / spacing**2)) / np.max(force / spacing**2))

@@ -23,11 +23,11 @@ import numpy as np
 
 from dem_contact import bulk, hydrostatic
 
+from .candidates import DEFAULT_LAW
 from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, triaxial_case_name, triaxial_final_position
 from .fem_data import dataset_curve, quick_triaxial
 from .hydrostatic_comparison import write_csv
 from .plotting import pyplot, save
-from .pressure_model import proposed_master_curve
 
 AXES = "xyz"
 WINDOWS = {"closed_die": (0.6, 0.98)}
@@ -35,18 +35,15 @@ DEFAULT_WINDOW = (0.78, 0.98)
 
 
 def master_curve_of(name, parameters, case=TRIAXIAL_CASE):
-    """f(r̄) = F̄/σy of a calibrated Frenning model or of the proposal, vectorised in r̄."""
-    def frenning(r_bar):
-        r = np.maximum(r_bar, hydrostatic.R_BAR_FULL_DENSITY)
-        return hydrostatic.scaled_force(r, parameters["alpha"], parameters.get("beta", 0.0),
-                                        hardening=name != "Model A")
+    """f(r̄) = F̄/σy of the Frenning candidate ``name`` with ``parameters``, vectorised in r̄."""
+    from .candidates import candidate
 
-    def proposed(r_bar):
-        r = np.maximum(r_bar, hydrostatic.R_BAR_FULL_DENSITY)
-        options = {k: v for k, v in parameters.items()}
-        return proposed_master_curve(r, 1.0 - np.pi / (6.0 * r**3), case.modulus_ratio, **options)[0]
+    options = candidate(name).law(case, parameters).pressure_options
 
-    return proposed if name.startswith("Proposed") else frenning
+    def curve(r_bar):
+        return hydrostatic.scaled_force(np.maximum(r_bar, hydrostatic.R_BAR_FULL_DENSITY), **options)
+
+    return curve
 
 
 def particle_forces(master_curve, walls, case=TRIAXIAL_CASE, iterations=80):
@@ -107,7 +104,7 @@ def predictions(history, calibrations):
 
     walls = np.stack([history[f"wall_position_{a}"] for a in AXES], axis=1)
     out = {}
-    for name in ("Model A+G", "Proposed (P-1)"):
+    for name in ("Model A+G", DEFAULT_LAW):
         parameters = calibrations[name].parameters
         law = candidate(name).law(TRIAXIAL_CASE, parameters)
         out[f"{name}, local"] = local_forces(law, walls)
@@ -137,7 +134,7 @@ def error_rows(histories, calibrations):
 
 
 LAW_LINES = {"Model A+G, local": "--", "Model A+G, particle R_eq": ":",
-             "Proposed (P-1), local": "-.", "Proposed (P-1), particle R_eq": (0, (5, 1, 1, 1, 1, 1))}
+             f"{DEFAULT_LAW}, local": "-.", f"{DEFAULT_LAW}, particle R_eq": (0, (5, 1, 1, 1, 1, 1))}
 """Line style of each law variant in :func:`plot` (colour = wall)."""
 
 

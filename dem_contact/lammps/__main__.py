@@ -28,6 +28,9 @@ def parser():
     table.add_argument("--E", type=float, default=10e9, help="Young's modulus [Pa]")
     table.add_argument("--nu", type=float, default=0.3, help="Poisson's ratio")
     table.add_argument("--yield-stress", type=float, default=200e6, help="yield stress [Pa] (frenning)")
+    table.add_argument("--pressure", choices=("state", "hardness", "cavity"), default="state",
+                       help="frenning: the calibrated state-dependent pressure (default) or the paper's "
+                            "Model A+G (hardness, alpha = 3, beta = 1)")
     table.add_argument("--radius", type=float, default=50e-6, help="particle radius [m]")
     table.add_argument("--points", type=int, default=10000, help="table points")
     table.add_argument("--out", required=True, help="table file to write")
@@ -48,7 +51,8 @@ def main(argv=None):
         if args.law == "hertz":
             law = HertzLaw(E=args.E, nu=args.nu, radius=args.radius)
         else:
-            law = FrenningLaw(E=args.E, nu=args.nu, yield_stress=args.yield_stress, radius=args.radius)
+            law = FrenningLaw(E=args.E, nu=args.nu, yield_stress=args.yield_stress, radius=args.radius,
+                              pressure=args.pressure)
         table = write_pair_table(args.out, law, args.points)
     except (ValueError, RuntimeError) as error:
         print(f"error: {error}", file=sys.stderr)

@@ -7,7 +7,7 @@
 
      hertz ................ dem_contact/_baseline_kernels.py   hertz          (Eq. B-1)
      porosity, contact area dem_contact/_geometry_kernels.py   (M-10, M-14, M-16, M-20)
-     master curve ......... dem_contact/_master_curve_kernels.py (M-23, M-24, M-29)
+     master curve ......... dem_contact/_master_curve_kernels.py (M-23, M-24, M-29, P-1)
      bulk response ........ dem_contact/_bulk_kernels.py       (S-4 and its two alternatives)
      hydrostatic solve,
      per-particle side,
@@ -37,9 +37,10 @@ constexpr int FRENNING_TABULATED = 6;
 enum {
   YIELD_STRESS = 0, BULK_RATIO, ALPHA, BETA, VOLUMETRIC, PRESSURE_MODEL, MODULUS_RATIO,
   HARDENING_OFFSET, SWITCH_POROSITY, SWITCH_RADIUS, SWITCH_FORCE, SWITCH_DISTANCE,
-  FLOOR_DISTANCE, FLOOR_FORCE, FLOOR_SLOPE, SWITCH_SLOPE, N_FRENNING_PARAMS
+  FLOOR_DISTANCE, FLOOR_FORCE, FLOOR_SLOPE, SWITCH_SLOPE, HARDNESS, SOFTENING, EXPONENT,
+  ONSET_POROSITY, LOG_REFERENCE, N_FRENNING_PARAMS
 };
-constexpr int CAVITY = 1;
+constexpr int CAVITY = 1, STATE = 2;
 constexpr int QUADRATIC = 0, SIMO_HUGHES = 1;
 
 // table header (dem_contact/_table_kernels.py)
@@ -146,27 +147,65 @@ inline void cavity_pressure(double alpha, double x, double &pressure, double &sl
   }
 }
 
-/* f = F_bar / sigma_y and df/dr_bar of the rigid-plastic master curve (M-24, M-29). */
+/* Softened hardness p_s = h [1 - exp(-k a^-m)] and dp_s/da of a contact of scaled radius a (P-1). */
+inline void softened_hardness(double hardness, double softening, double exponent, double a,
+                              double &pressure, double &slope)
+{
+  if (a <= 0.0) {
+    pressure = hardness;
+    slope = 0.0;
+    return;
+  }
+  const double power = std::pow(a, -exponent);
+  const double decay = std::exp(-softening * power);
+  pressure = hardness * -std::expm1(-softening * power);
+  slope = -hardness * softening * exponent * power * decay / a;
+}
+
+/* Mean contact pressure p/sigma_y of the pressure branch and d(p/sigma_y)/dr_bar: alpha,
+   the cavity model capped at alpha, or min(uncapped cavity model, softened hardness) (P-1). */
+inline void branch_pressure(const double *p, double area, double area_slope, double &pressure,
+                            double &dp_dr)
+{
+  const double model = p[PRESSURE_MODEL];
+  if (model != CAVITY && model != STATE) {
+    pressure = p[ALPHA];
+    dp_dr = 0.0;
+    return;
+  }
+  const double root = std::sqrt(area / PI);
+  const double ratio = p[MODULUS_RATIO];
+  double dp_dx;
+  if (model == CAVITY) {
+    cavity_pressure(p[ALPHA], ratio * root, pressure, dp_dx);
+    dp_dr = dp_dx * ratio * area_slope / (2.0 * PI * root);
+    return;
+  }
+  cavity_pressure(INFINITY, ratio * root, pressure, dp_dx);
+  double softened, dp_da;
+  softened_hardness(p[HARDNESS], p[SOFTENING], p[EXPONENT], root, softened, dp_da);
+  if (softened < pressure) {
+    pressure = softened;
+    dp_dr = dp_da * area_slope / (2.0 * PI * root);
+  } else {
+    dp_dr = dp_dx * ratio * area_slope / (2.0 * PI * root);
+  }
+}
+
+/* f = F_bar / sigma_y and df/dr_bar of the rigid-plastic master curve (M-24, M-29, P-1):
+   max(p A_bar, beta (8/3) r_bar^2 ln(phi_ref / phi) - offset) where phi < phi_on. */
 inline void master_curve(const double *p, const Constants &k, double r_bar, double phi,
                          double &force, double &slope)
 {
   double area, area_slope;
   contact_area(k, r_bar, phi, area, area_slope);
   double pressure, dp_dr;
-  if (p[PRESSURE_MODEL] == CAVITY) {
-    const double root = std::sqrt(area / PI);
-    double dp_dx;
-    cavity_pressure(p[ALPHA], p[MODULUS_RATIO] * root, pressure, dp_dx);
-    dp_dr = dp_dx * p[MODULUS_RATIO] * area_slope / (2.0 * PI * root);
-  } else {
-    pressure = p[ALPHA];
-    dp_dr = 0.0;
-  }
+  branch_pressure(p, area, area_slope, pressure, dp_dr);
   force = pressure * area;
   slope = dp_dr * area + pressure * area_slope;
   const double beta = p[BETA];
-  if (beta > 0.0 && r_bar < k.r_bar_impingement) {
-    const double log_term = -std::log(phi);
+  if (beta > 0.0 && phi < p[ONSET_POROSITY]) {
+    const double log_term = p[LOG_REFERENCE] - std::log(phi);
     const double hardening = beta * (8.0 / 3.0) * r_bar * r_bar * log_term - p[HARDENING_OFFSET];
     if (hardening > force) {
       slope = beta * ((16.0 / 3.0) * r_bar * log_term - (4.0 * PI / 3.0) / (r_bar * r_bar * phi));
