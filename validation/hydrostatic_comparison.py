@@ -228,12 +228,13 @@ def pressure_profile(curves, densities=PROFILE_DENSITIES):
 
 
 def write_csv(path, rows):
-    """Write a list of dicts (same keys) as CSV; floats with 6 significant digits."""
+    """Write a list of dicts as CSV (the union of their keys, first-seen order; a missing key is an
+    empty cell); floats with 6 significant digits."""
     if not rows:
         Path(path).write_text("")
         return path
     with open(path, "w", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, list(rows[0]))
+        writer = csv.DictWriter(handle, list(dict.fromkeys(k for row in rows for k in row)), restval="")
         writer.writeheader()
         for row in rows:
             writer.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in row.items()})

@@ -655,6 +655,45 @@ def rate_change(targets, psi_b=PSI_B_DEFAULT, steps=STEPS, cache_dir=None, timin
     return out
 
 
+@dataclass
+class MdrComparison:
+    """What the main job shows of MDR: rows at ψ_b = 0.5 and at the training sweep's best ψ_b.
+
+    ``unavailable`` holds the reason when LAMMPS or its MDR model is missing (then no rows).
+    """
+
+    best_psi_b: float = float("nan")
+    sweep: dict = field(default_factory=dict)
+    hydrostatic: list = field(default_factory=list)
+    triaxial: list = field(default_factory=list)
+    unavailable: str = ""
+
+    @property
+    def labels(self):
+        """The row labels, ψ_b = 0.5 first."""
+        return list(dict.fromkeys(r["law"] for r in self.hydrostatic + self.triaxial))
+
+
+def best_label(psi_b):
+    """Row label of MDR at the swept ψ_b."""
+    return f"{LAW_NAME}, ψ_b={psi_b:g} (best of sweep)"
+
+
+def comparison(curves, histories, cache_dir=None, **options):
+    """MDR against the FEM for the main job: the ψ_b sweep on the training cases, then the
+    hydrostatic and triaxial rows at ψ_b = 0.5 and at the best ψ_b (:class:`MdrComparison`)."""
+    try:
+        training = [(c, curves[c.name]) for c in TRAINING if c.name in curves]
+        best, sweep = sweep_psi_b(training, cache_dir=cache_dir, **options)
+        result = MdrComparison(best_psi_b=best, sweep=sweep)
+        for psi_b, law in ((PSI_B_DEFAULT, None), (best, best_label(best))):
+            result.hydrostatic += hydrostatic_rows(curves, psi_b, law=law, cache_dir=cache_dir, **options)
+            result.triaxial += triaxial_rows(histories, psi_b, law=law, cache_dir=cache_dir, **options)
+        return result
+    except MdrUnavailable as error:
+        return MdrComparison(unavailable=str(error).splitlines()[0])
+
+
 def _pct(value, digits=1):
     return "n/a" if not np.isfinite(value) else f"{100 * value:.{digits}f} %"
 
@@ -798,7 +837,8 @@ def main(argv=None):
     return 0
 
 
-__all__ = ["BatchTiming", "FORCE_FLOOR", "LAW_NAME", "MdrHistory", "MdrModel", "MdrScene", "MdrUnavailable",
+__all__ = ["BatchTiming", "FORCE_FLOOR", "LAW_NAME", "MdrComparison", "MdrHistory", "MdrModel", "MdrScene",
+           "MdrUnavailable", "best_label", "comparison",
            "PSI_B_DEFAULT", "PSI_B_SWEEP", "STEPS", "WALLS", "WallSchedule", "default_cache_directory",
            "hydrostatic_errors", "hydrostatic_forces", "hydrostatic_rows", "hydrostatic_scene", "rate_change",
            "run_mdr", "run_scenes", "sweep_psi_b", "triaxial_forces", "triaxial_rows", "triaxial_scene",

@@ -110,7 +110,7 @@ def dataset_status(data_dir):
 
 def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
     """Run every stage and write the report; returns the path of ``REPORT.md``."""
-    from . import default_law, error_vs_cost, hydrostatic_comparison, report, snapshots, stability_matrix
+    from . import default_law, error_vs_cost, hydrostatic_comparison, mdr, report, snapshots, stability_matrix
     from . import triaxial_comparison
     from .hydrostatic_comparison import hydrostatic_curves
 
@@ -142,6 +142,15 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
         profile = stages.run("default law: onset profile", lambda: default_law.onset_profile(curves))
         triax = stages.run("triaxial comparison", lambda: triaxial_comparison.compare(
             hydro.calibrations, data_dir, figures_dir, work_dir / "fem", mode.triaxial_level))
+        anchor = stages.run("MDR (LAMMPS)", lambda: mdr.comparison(
+            curves, triaxial_comparison.path_histories(data_dir, work_dir / "fem", mode.triaxial_level),
+            cache_dir=work_dir / "mdr"))
+        if anchor.unavailable:
+            log(f"  MDR rows skipped: {anchor.unavailable}")
+        hydro.rows.extend(anchor.hydrostatic)
+        triax[0].extend(anchor.triaxial)
+        hydrostatic_comparison.write_csv(figures_dir / "hydrostatic_errors.csv", hydro.rows)
+        hydrostatic_comparison.write_csv(figures_dir / "triaxial_errors.csv", triax[0])
         cost = stages.run("error against cost", lambda: error_vs_cost.study(
             quick_curves, hydro, data_dir, figures_dir, work_dir / "dem", mode.dem, log))
         matrix = stages.run("stability matrix", lambda: stability_matrix.matrix(
@@ -152,7 +161,8 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
             mode=mode.name, data_dir=data_dir, present=present, missing=missing, hydrostatic=hydro,
             triaxial=triax, cost_rows=cost[0], cost_figure=cost[2], matrix=matrix,
             snapshots=pictures, stage_times=stages.times, load_before=load_before,
-            total_time=time.perf_counter() - started, figures_dir=figures_dir, onset_profile=profile)
+            total_time=time.perf_counter() - started, figures_dir=figures_dir, onset_profile=profile,
+            mdr=anchor)
         path = stages.run("report", lambda: report.write(context, report_path))
     finally:
         if temporary is not None:

@@ -45,6 +45,7 @@ class Context:
     total_time: float
     figures_dir: Path
     onset_profile: list
+    mdr: object
 
 
 def _pct(value, digits=1):
@@ -187,21 +188,77 @@ def goal_verdict(result, law, cases=HELD_OUT):
     return accuracy and dense_ok, sentences
 
 
+def law_names(result):
+    """Row order of the error tables: the candidates, then the MDR rows of this run."""
+    return [c.name for c in CANDIDATES] + list(dict.fromkeys(r["law"] for r in result.rows if r.get("kind") == "MDR"))
+
+
 def error_table(result, cases, dense=False):
     header = ["law"] + [f"{c.label}{' (T)' if c in TRAINING else ''}" for c in cases]
     key_median, key_max = ("median_dense", "max_dense") if dense else ("median", "max")
     rows = []
-    for candidate in CANDIDATES:
+    for name in law_names(result):
         cells = []
         for case in cases:
             try:
-                row = result.row(candidate.name, case.name)
+                row = result.row(name, case.name)
             except KeyError:
                 cells.append("–")
                 continue
             cells.append(f"{_pct(row[key_median])} / {_pct(row[key_max])}")
-        rows.append([candidate.name] + cells)
+        rows.append([name] + cells)
     return _table(header, rows)
+
+
+def mdr_section(context):
+    """MDR beside the default law on the hydrostatic cases: the ψ_b sweep and a plain verdict per case."""
+    anchor = context.mdr
+    if anchor.unavailable:
+        return f"""### Against LAMMPS's MDR model
+
+MDR rows are missing from this run: {anchor.unavailable}. Install the `lammps` extra
+(`pip install -e ".[lammps]"`) to add them.
+"""
+    result = context.hydrostatic
+    sweep = _table(["ψ_b", "pooled median |e|, training cases"] + [c.label for c in TRAINING],
+                   [[f"{v:g}" + (" (best)" if v == anchor.best_psi_b else ""), _pct(t["median"], 2)]
+                    + [f"{_pct(t['cases'][c.name][0])} / {_pct(t['cases'][c.name][1])}" for c in TRAINING
+                       if c.name in t["cases"]] for v, t in anchor.sweep.items()])
+    verdicts = []
+    labels = [label for label in anchor.labels if any(r["law"] == label for r in anchor.hydrostatic)]
+    for label in labels:
+        better, worse = [], []
+        for case in HELD_OUT:
+            try:
+                ours, theirs = result.row(DEFAULT_LAW, case.name), result.row(label, case.name)
+            except KeyError:
+                continue
+            text = (f"{case.label}: {_pct(ours['median'])} / {_pct(ours['max'])} against "
+                    f"{_pct(theirs['median'])} / {_pct(theirs['max'])}")
+            (better if ours["median"] <= theirs["median"] and ours["max"] <= theirs["max"] else worse).append(text)
+        verdicts.append(f"- Against **{label}**: the default law is better (median and maximum) on "
+                        f"{len(better)} of {len(better) + len(worse)} held-out cases"
+                        + (f" ({'; '.join(better)})" if better else "")
+                        + (f"; it is **worse** on {'; '.join(worse)}" if worse else "") + ".")
+    onsets = [r for r in anchor.hydrostatic if r["law"] == labels[0] and np.isfinite(r["bulk_onset_density"])]
+    after = [r["max_after_bulk"] for r in onsets if np.isfinite(r["max_after_bulk"])]
+    before = [r["median_before_bulk"] for r in onsets if np.isfinite(r["median_before_bulk"])]
+    switch = ("" if not onsets else
+              f" At ψ_b = 0.5 MDR's bulk response starts at D = {min(r['bulk_onset_density'] for r in onsets):.3f}–"
+              f"{max(r['bulk_onset_density'] for r in onsets):.3f}; before it MDR's median error is "
+              f"{_pct(min(before))}–{_pct(max(before))}, after it its largest error is {_pct(min(after), 0)}–"
+              f"{_pct(max(after), 0)} (stiffest at ν = 0.49).")
+    return f"""### Against LAMMPS's MDR model
+
+LAMMPS's MDR model (Zunker & Kamrin 2024, `pair_style granular` normal model `mdr`, walls by
+`fix wall/gran/region`; `validation/mdr.py`) on the same single-particle scenes, for a particle of
+the FEM's discrete radius, at ψ_b = 0.5 (LAMMPS's examples) and at the ψ_b of least pooled median
+error on the training cases:
+
+{sweep}
+
+{chr(10).join(verdicts)}{switch}
+"""
 
 
 def calibration_table(result):
@@ -327,6 +384,7 @@ All eight cases:
 {chr(10).join('- ' + s for s in a_g_text)}
 {chr(10).join('- ' + s for s in p1_text)}
 
+{mdr_section(context)}
 ### Which differences are resolvable
 
 The FEM's uncertainty is its Richardson error estimate (n = 12, 16, 24) plus its loading-rate
@@ -389,6 +447,7 @@ def triaxial_section(context, report_dir):
     plain = ("The hydrostatic law does **not** carry over to: " + ", ".join(bad) + " (median error of the "
              "better of the two Model A+G variants above 5 %)." if bad else
              "Both Model A+G variants stay within 5 % median error on every triaxial wall.")
+    plain += " " + mdr_triaxial_verdict(rows)
     return f"""## 2. Triaxial comparison (ν = 0.3, σy = 100 MPa)
 
 Walls at rates 1:0:0 (closed die: the lateral walls held at first contact), 1:0.5:0.5 and
@@ -407,6 +466,24 @@ master curve (w/R_eq < r̄_d, reached in the closed die) has no finite force in 
 
 {_figure(context, figure, 'Triaxial paths: FEM wall forces (thick, colour = wall) and the law variants (Model A+G dashed: local, dotted: particle R_eq; P-1 dash-dot: local, dash-dot-dot: particle R_eq)', report_dir) if figure else ''}
 """
+
+
+def mdr_triaxial_verdict(rows):
+    """Per path and wall: is the best of our laws better than the best MDR row (median |e|)?"""
+    ours, theirs = {}, {}
+    for r in rows:
+        key = (r["path"], r["wall"])
+        side = theirs if r["law"].startswith("MDR") else ours
+        if r["median"] < side.get(key, (np.inf, ""))[0]:
+            side[key] = (r["median"], r["law"])
+    if not theirs:
+        return ""
+    wins = [f"{p} {w}" for (p, w), (m, _) in ours.items() if (p, w) in theirs and m <= theirs[(p, w)][0]]
+    losses = [f"{p} {w} ({_pct(m)} against MDR's {_pct(theirs[(p, w)][0])})" for (p, w), (m, _) in ours.items()
+              if (p, w) in theirs and m > theirs[(p, w)][0]]
+    return (f"Against LAMMPS's MDR (best of its rows per wall, median error): ours is better on "
+            f"{len(wins)} of {len(wins) + len(losses)} walls" + (f" ({', '.join(wins)})" if wins else "")
+            + (f"; MDR is **better** on {', '.join(losses)}." if losses else "."))
 
 
 def cost_section(context, report_dir):
