@@ -25,7 +25,7 @@ Laws that see a contact from both sides (the truncated-geometry and Frenning law
 contact on the radical plane of the initial radii (M-38) and, for the Frenning laws, average the
 two sides' forces; the stiffness then carries the factors d r_ij / d d = r_ji / d.
 
-Performance notes (numba 0.68; ``validation/bench_dem_contact.py`` prints the figures). Every
+Performance notes (numba 0.68; ``validation/benchmarks/bench_dem_contact.py`` prints the figures). Every
 array a kernel binds costs an atomic reference-count increment and decrement unless numba's
 reference-count pruning pass removes the pair, and that pass gives up on control flow it cannot
 classify. An engine's pair loop therefore pays about 4 atomic operations (~10 ns) per pair if the
@@ -42,7 +42,7 @@ fast-math flag that keeps NaN and inf semantics), whatever the options of the en
 them: their cost is the two Horner chains per contact side of the stage-1 area, which FMA halves.
 Indices into constant and table arrays are clamped at 0 wherever they are computed, which lets
 numba drop its negative-index wrap-around code from the hot path. Section 1b of
-``validation/bench_dem_contact.py`` prints where an exact per-particle pair's time goes: the two
+``validation/benchmarks/bench_dem_contact.py`` prints where an exact per-particle pair's time goes: the two
 sides' stage-1 areas alone cost more than three Hertz pairs, which bounds how close this law
 can come to Hertz; the out-of-line call costs about a fifth of the pair.
 """

@@ -19,7 +19,7 @@ dense bulk branch (M-33) at porosity 1 - D = ``full_density_porosity`` (epsilon)
 monotone in overlap, for any overlap. Replacing the exact branch there moves the contact distance
 at which a force is reached by at most epsilon/3 relative (the cube r^3 differs by the factor
 1 - epsilon from the exactly dense one), so the force at fixed rho differs by at most about
-kappa epsilon (4 r^2); both figures are printed by ``validation/bench_dem_contact.py``.
+kappa epsilon (4 r^2); both figures are printed by ``validation/benchmarks/bench_dem_contact.py``.
 """
 
 from collections import namedtuple

@@ -284,7 +284,7 @@ class TabulatedParticleLaw(ContactLaw):
     ``dem_contact._geometry_kernels.stage_one_area``) is as cheap as the look-up, so this law pays
     off only where the exact curve is expensive: the cavity pressure model (a logarithm and a
     square root per side) and states after impingement (a cube root, a logarithm).
-    ``validation/bench_dem_contact.py`` prints both.
+    ``validation/benchmarks/bench_dem_contact.py`` prints both.
 
     Attributes
     ----------

@@ -88,7 +88,7 @@ COLUMN_DOCS = (
 COLUMNS = tuple(name for name, _, _ in COLUMN_DOCS)
 
 KINDS = ("hydrostatic", "triaxial")
-# Chosen from validation/study_fem_rate.py (see validation/data/fem/README.md).
+# Chosen from validation/studies/study_fem_rate.py (see validation/data/fem/README.md).
 DEFAULT_LOADING_PERIODS = 30.0
 DEFAULT_DAMPING = 0.05
 DEFAULT_RAMP_PERIODS = 2.0

@@ -10,7 +10,7 @@ histories and checkpoints between chunks (:meth:`Simulation.save`, :meth:`Simula
 
 Time step: Δt = safety · min_e(V_e / A_max,e) / c_d, recomputed from the geometry at the end of
 every chunk. The critical step of the octant mesh is 1.27–1.37 L_e/c_d for n = 3…6 by power
-iteration (validation/study_fem_mesh.py), 1.21 at n = 12 (fem.md §3), so safety ≤ 1 is stable.
+iteration (validation/studies/study_fem_mesh.py), 1.21 at n = 12 (fem.md §3), so safety ≤ 1 is stable.
 Damping: mass-proportional, c = 2 ξ ω₁, with ξ from the schedule and ω₁ = 2π/T₁ the planning
 estimate of the fundamental frequency (:meth:`Material.fundamental_period`).
 

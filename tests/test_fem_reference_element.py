@@ -5,7 +5,7 @@ import pytest
 import scipy.spatial.transform as transform
 import test_fem_reference_twins as twins
 
-from validation.study_fem_element import patch_test_error
+from validation.studies.study_fem_element import patch_test_error
 
 from fem_reference import HexMesh, Material, Solid, hourglass_moduli
 from fem_reference.element import HOURGLASS_VECTORS
@@ -134,7 +134,7 @@ def test_patch_test_gamma_is_exact_and_h_deviates_on_distorted_elements():
     """fem.md §6 test 1a: a linear field is reproduced to round-off with γ, not with h."""
     errors = {s: patch_test_error(ELASTIC, s, perturbation=0.2, seed=8) for s in ("gamma", "h")}
     assert errors["gamma"] < 1e-10
-    assert 1e-5 < errors["h"] < 0.1  # O(|h·X|): present, measured (see validation/study_fem_element.py)
+    assert 1e-5 < errors["h"] < 0.1  # O(|h·X|): present, measured (see validation/studies/study_fem_element.py)
 
 
 def test_homogeneous_deformation_gives_equal_stress_and_no_hourglass_energy_on_the_octant():

@@ -46,7 +46,7 @@ def test_undamped_elastic_vibration_conserves_energy(stabilisation):
 
 
 def test_elastic_sphere_between_two_plates_matches_hertz():
-    """fem.md §6 test 6 at δ = 0.02 R on n = 12: within 6 % (validation/study_fem_hertz.py: the mesh
+    """fem.md §6 test 6 at δ = 0.02 R on n = 12: within 6 % (validation/studies/study_fem_hertz.py: the mesh
     study gives FE/Hertz = 0.96–1.04 for n = 8…24 at this δ; node-based contact with 4–6 nodes
     across the contact radius and Hertz's half-space idealisation each carry a few per cent)."""
     mesh = octant_mesh(radius=R, n=12, m=8)
@@ -117,7 +117,7 @@ def test_stable_time_step_is_below_the_critical_step_of_the_mesh():
             v = w
         critical = 2.0 / math.sqrt(omega_squared)
         ratio = sim.stable_time_step() / critical
-        assert 0.4 < ratio < 1.0, ratio  # safety 1 still stable; see validation/study_fem_mesh.py
+        assert 0.4 < ratio < 1.0, ratio  # safety 1 still stable; see validation/studies/study_fem_mesh.py
 
 
 def test_a_time_step_estimate_that_is_too_large_is_caught():

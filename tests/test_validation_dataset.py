@@ -1,6 +1,6 @@
-"""The dataset script's estimators against closed forms: Richardson extrapolation and the
-loading-rate error band (``validation/study_fem_dataset.py``); the loading-rate comparison over
-three walls (``validation/study_fem_rate.py``); that a finished run is reused only for its own
+"""The dataset's estimators against closed forms: Richardson extrapolation and the loading-rate
+error band (``validation.fem_data``); the loading-rate comparison over three walls
+(``validation/studies/study_fem_rate.py``); that a finished run is reused only for its own
 scene (``validation.fem_data.run_scene``); and the checks ``extract`` makes before it compares
 mesh levels (rows at the same ρ, the planned loading time); the rigid-plastic offset per mesh
 level; and the ``--full`` mode's rebuilt reference files."""
@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from validation.study_fem_dataset import (
+from validation.fem_data import (
     RATE_BAND_ROWS, RATE_SAFETY, observed_order, rate_columns, rate_error, rate_extrapolation, richardson,
 )
 
@@ -82,7 +82,7 @@ def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
     """study_fem_rate.compare on a triaxial-shaped history: the row's change is the largest change
     of the three walls over the largest wall force; a barely touched wall's large relative change
     counts at its own small size, and a wall out of contact in both runs not at all."""
-    from validation.study_fem_rate import compare
+    from validation.studies.study_fem_rate import compare
 
     rho = np.linspace(1.0, 0.6, 401)
     slow = {"relative_position_x": rho, "force_x": 2.0 - rho, "force_y": 3.0 - rho,
@@ -99,7 +99,7 @@ def test_rate_comparison_takes_the_largest_change_of_the_three_walls():
 def test_extract_compares_levels_only_where_their_rows_sit_at_the_same_wall_position():
     """check_same_rows passes rows that differ by a small fraction of their spacing (it returns
     the largest difference) and refuses larger differences or unequal row counts."""
-    from validation.study_fem_dataset import check_same_rows
+    from validation.studies.study_fem_dataset import check_same_rows
 
     rho = np.linspace(1.0, 0.78, 221)  # spacing 1e-3
     shifted = rho + 5e-6 * np.sin(np.arange(rho.size))
@@ -115,7 +115,7 @@ def test_extract_refuses_a_run_loaded_over_another_time_than_the_plan(tmp_path):
     """check_loading_time reads run.json's loading time and compares it with the planned command's."""
     import json
 
-    from validation.study_fem_dataset import check_loading_time
+    from validation.studies.study_fem_dataset import check_loading_time
 
     (tmp_path / "run.json").write_text(json.dumps({"parameters": {"scene": {"loading_periods": 30.0}}}))
     check_loading_time(tmp_path, "hydrostatic --nu 0.3 --n 12 --loading-periods 30 --to 0.78")
@@ -148,9 +148,8 @@ def test_rigid_plastic_offset_by_level_recovers_a_known_offset_per_level(tmp_pat
     rigid-plastic run (1 + c_n) g(r̄); the offset at level n must be c_n exactly (up to the CSV's
     nine digits), with R_eq differing per case and level."""
     from validation.cases import HYDROSTATIC_CASES, RADIUS
-    from validation.fem_data import discrete_radius_scale
+    from validation.fem_data import discrete_radius_scale, write_csv
     from validation.hydrostatic_comparison import RIGID_PLASTIC, rigid_plastic_offset_by_level
-    from validation.study_fem_dataset import write_csv
 
     rho = np.linspace(1.0, 0.78, 221)
     offsets = {12: 0.12, 16: 0.08, 24: 0.05}
@@ -180,7 +179,7 @@ def test_full_mode_reference_data_has_the_rigid_plastic_run_at_every_level(tmp_p
     """``--full`` rebuilds the dataset's files: the rigid-plastic run at each hydrostatic level, the
     finest as its CSV, and its convergence table (tiny meshes and a short loading here)."""
     from validation.fem_data import read_csv_columns, read_index
-    from validation.fem_reference_data import write_reference_data
+    from validation.rebuilt_dataset import write_reference_data
     from validation.pipeline import Mode
 
     mode = Mode("test", (2, 3, 4), 2, 2, "quick", False, 6.0)
@@ -197,7 +196,7 @@ def test_full_mode_reference_data_has_the_rigid_plastic_run_at_every_level(tmp_p
 def test_committed_readme_and_index_are_rebuilt_byte_for_byte_from_the_dataset_files(tmp_path):
     """``replace`` regenerates the data README from index.csv, its report block and the hydrostatic
     files: on the committed dataset that must give back the committed README and index exactly."""
-    from validation.study_fem_dataset import (
+    from validation.studies.study_fem_dataset import (
         DATA, read_entries, read_rate_sentence_and_spacing, read_report, write_index, write_readme,
     )
 
@@ -210,7 +209,7 @@ def test_committed_readme_and_index_are_rebuilt_byte_for_byte_from_the_dataset_f
 
 def test_splice_report_replaces_one_triaxial_block_and_its_area_line_only():
     from validation.cases import triaxial_case_name
-    from validation.study_fem_dataset import splice_report, triaxial_block
+    from validation.studies.study_fem_dataset import splice_report, triaxial_block
 
     case, other = triaxial_case_name("closed_die"), triaxial_case_name("1-1-0.5")
     rho = np.linspace(1.0, 0.6, 41)
@@ -239,7 +238,7 @@ def test_replace_takes_only_the_plans_scene_of_a_triaxial_case(tmp_path):
     import json
 
     from fem_reference.__main__ import scene_from_arguments
-    from validation.study_fem_dataset import check_scene, replace
+    from validation.studies.study_fem_dataset import check_scene, replace
 
     arguments = "triaxial --rates 1,0,0 --nu 0.3 --yield-stress 100e6 --n 2 --to 0.9 --loading-periods 960"
     record = scene_from_arguments(arguments.split()).record()

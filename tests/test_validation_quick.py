@@ -17,9 +17,8 @@ import pytest
 from validation.calibration import calibrate
 from validation.candidates import candidate
 from validation.cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING
-from validation.fem_data import DATA_DIR, convergence
+from validation.fem_data import DATA_DIR, RATE_LEVEL, RATE_PERIODS, convergence
 from validation.hydrostatic_comparison import error_rows, fem_uncertainty, hydrostatic_curves
-from validation.study_fem_dataset import RATE_LEVEL, RATE_PERIODS
 
 PROPOSED_ACCEPTED = (0.05, 0.10)
 """Held-out (median, maximum) error bounds of the proposal (P-1): the goal of issue 6."""

@@ -4,7 +4,9 @@
 ``validation/REPORT.md``; the stages are importable on their own (:mod:`.hydrostatic_comparison`,
 :mod:`.triaxial_comparison`, :mod:`.error_vs_cost`, :mod:`.stability_matrix`, :mod:`.snapshots`).
 :class:`ProposedLaw` is the prototype state-dependent pressure law (P-1) of
-:mod:`.pressure_model`. The ``bench_*`` and ``study_*`` scripts belong to the packages they measure.
+:mod:`.pressure_model`. Beside the library, :mod:`validation.studies` holds the studies that made
+and checked the FEM dataset and :mod:`validation.benchmarks` the speed measurements; both are
+scripts (``python -m validation.studies.<name>``) that import the library, never the reverse.
 """
 
 from .cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING, Case

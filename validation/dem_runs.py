@@ -21,6 +21,8 @@ DEM_CASE = Case(0.3, 100e6)
 PARTICLE_DENSITY = 1000.0
 """Solid density [kg/m³] (the material is rate-independent: it only sets the time scale)."""
 START_DENSITY = 0.6
+DEM_DENSITY_RANGE = (0.65, 0.93)
+"""Relative densities over which two compactions' pressure–density curves are compared."""
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,17 @@ def compaction(start, law, directory, to_density, inertial_number=1e-3, dt_safet
         io.atomic_write_json(directory / "partial_time.json", {"wall_time": elapsed})
     io.atomic_write_json(timing, {"wall_time": elapsed})
     return DemRun(history, elapsed, directory)
+
+
+def pressure_density_error(history, reference):
+    """(median, max) of |P/P_ref − 1| over ``DEM_DENSITY_RANGE``: a compaction's pressure against
+    that of a ``reference`` compaction at equal relative density (log-interpolated)."""
+    low, high = DEM_DENSITY_RANGE
+    grid = np.linspace(low, high, 57)
+    values = np.interp(grid, history["relative_density"], np.log(np.maximum(history["pressure"], 1e-30)))
+    base = np.interp(grid, reference["relative_density"], np.log(np.maximum(reference["pressure"], 1e-30)))
+    errors = np.abs(np.expm1(values - base))
+    return float(np.median(errors)), float(np.max(errors))
 
 
 def particle_pressure(req_ratio, case=DEM_CASE):

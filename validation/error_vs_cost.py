@@ -8,7 +8,7 @@ Three studies, one CSV (``error_vs_cost.csv``) and one figure (``error_vs_cost.p
   the dataset levels, measured here for the quick runs);
 - **law**: the held-out force error against the FEM (from the hydrostatic comparison) against the
   cost of one pair-force evaluation, timed here through ``dem_contact.engine.pair_force`` in the
-  numba loop of ``validation/bench_dem_contact.py`` (median of repeats, laws interleaved; the
+  numba loop of :mod:`validation.law_timing` (median of repeats, laws interleaved; the
   proposal has no kernel yet: it would be tabulated like the Frenning law, so it is placed at the
   tabulated cost and marked as such);
 - **DEM**: ``dem_mini`` compactions of one packing at several inertial numbers I (strain rate)
@@ -26,12 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from .cases import ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES
-from .dem_runs import compaction, dem_law, packing
+from .dem_runs import DEM_DENSITY_RANGE, compaction, dem_law, packing, pressure_density_error
 from .fem_data import convergence, read_index
 from .hydrostatic_comparison import write_csv
 from .plotting import CASE_COLOURS, LAW_STYLES, pyplot, save
 
-DEM_DENSITY_RANGE = (0.65, 0.93)
 DEM_TARGET = 0.95
 HISTORY_INTERVAL = 50
 """Steps between DEM history rows (the P(D) curves compared)."""
@@ -82,7 +81,7 @@ def fem_rows(quick_curves, data_dir):
 
 def law_costs(laws, n_contacts=200_000, repeats=5):
     """ns per pair-force evaluation of each law (dict name -> law), timed side by side in one numba loop."""
-    from .bench_dem_contact import _pair_loop
+    from .law_timing import pair_force_loop
 
     rng = np.random.default_rng(2015)
     radius = next(iter(laws.values())).radius
@@ -92,12 +91,12 @@ def law_costs(laws, n_contacts=200_000, repeats=5):
     distance = 2.0 * rho * radius
     req = np.full(n_contacts, radius)
     for law in laws.values():  # compile and warm up
-        _pair_loop(law.law_id, law.params, law.table, distance[:100], req[:100], req[:100], radius)
+        pair_force_loop(law.law_id, law.params, law.table, distance[:100], req[:100], req[:100], radius)
     times = {name: [] for name in laws}
     for _ in range(repeats):
         for name, law in laws.items():
             started = time.perf_counter()
-            _pair_loop(law.law_id, law.params, law.table, distance, req, req, radius)
+            pair_force_loop(law.law_id, law.params, law.table, distance, req, req, radius)
             times[name].append(time.perf_counter() - started)
     return {name: 1e9 * float(np.median(samples)) / n_contacts for name, samples in times.items()}
 
@@ -157,15 +156,6 @@ DEM_SETTINGS = {
 the smallest I); the reference of both studies is the smallest I at the smallest factor."""
 
 
-def _pressure_density_error(history, reference):
-    low, high = DEM_DENSITY_RANGE
-    grid = np.linspace(low, high, 57)
-    values = np.interp(grid, history["relative_density"], np.log(np.maximum(history["pressure"], 1e-30)))
-    base = np.interp(grid, reference["relative_density"], np.log(np.maximum(reference["pressure"], 1e-30)))
-    errors = np.abs(np.expm1(values - base))
-    return float(np.median(errors)), float(np.max(errors))
-
-
 def warm_up(law, directory):
     """A short compaction of a small packing, so that no timed run pays for numba compilation."""
     compaction(packing(64), law, directory, START_WARM_UP, inertial_number=1e-2, frames=1)
@@ -195,7 +185,7 @@ def dem_rows(work_dir, mode="quick", log=print):
     for (rate, factor), result in runs.items():
         if (rate, factor) == reference_key:
             continue
-        median, largest = _pressure_density_error(result.history, reference)
+        median, largest = pressure_density_error(result.history, reference)
         effective = float(np.median(result.history["inertial_number"]))
         capped = f" (reached {effective:.2g}: rate cap)" if effective < 0.7 * rate else ""
         rows.append({"system": "DEM", "case": f"N={settings['n']}",

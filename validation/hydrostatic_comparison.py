@@ -17,7 +17,7 @@ The FEM is uncertain by its discretisation error (the Richardson estimate of
 ``convergence_<case>.csv``, at the dataset's finest level) plus its loading-rate error (the
 same file's ``force_x_rate_error``: the difference of the n = 12 level over the dataset's 480 T₁
 from a run over 960 T₁, widened over ±2 rows, extrapolated to infinitely slow loading and doubled
-for the finer meshes; ``validation/study_fem_dataset.rate_columns``); a law–FEM difference larger
+for the finer meshes; ``validation.fem_data.rate_columns``); a law–FEM difference larger
 than that sum is *resolvable*. Without a convergence file, or without the rate error in it, the
 uncertainty is unknown (NaN).
 """
@@ -33,10 +33,9 @@ from dem_contact import hydrostatic
 from .calibration import calibrate, law_force, relative_errors, CaseErrors
 from .candidates import CANDIDATES
 from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, RADIUS, TRAINING, Case
-from .fem_data import convergence, dataset_curve, discrete_radius_scale
+from .fem_data import convergence, dataset_curve, discrete_radius_scale, richardson
 from .plotting import LAW_STYLES, case_style, pyplot, save
 from .pressure_model import proposed_master_curve
-from .study_fem_dataset import richardson
 
 RIGID_PLASTIC = ("rigid_plastic_hydrostatic_nu0.30_sy10", Case(0.3, 10e6))
 """The dataset's E/σy = 1000 hydrostatic run: the rigid-plastic limit of the R_eq collapse."""

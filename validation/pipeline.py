@@ -6,7 +6,7 @@
    octant with ``.vtu`` frames for the snapshots (quick: n = 8), and the triaxial paths the
    dataset lacks; in ``full`` mode the hydrostatic cases at n = 12, 16, 24 and the triaxial paths
    at n = 16, from which the reference curves and Richardson tables are rebuilt here
-   (:mod:`validation.fem_reference_data`) instead of read from the committed dataset;
+   (:mod:`validation.rebuilt_dataset`) instead of read from the committed dataset;
 2. **hydrostatic comparison** (:mod:`validation.hydrostatic_comparison`);
 3. **triaxial comparison** (:mod:`validation.triaxial_comparison`);
 4. **error against cost** (:mod:`validation.error_vs_cost`), with the DEM compactions;
@@ -27,8 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS, triaxial_case_name
-from .fem_data import DATA_DIR, dataset_curve
-from .study_fem_dataset import LOADING_PERIODS
+from .fem_data import DATA_DIR, LOADING_PERIODS, dataset_curve
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -94,7 +93,7 @@ def reference_data(mode, work_dir, quick_curves, log=print):
     """The directory of the FEM reference data: the committed dataset, or (full) one rebuilt here."""
     if mode.use_dataset:
         return DATA_DIR
-    from .fem_reference_data import write_reference_data
+    from .rebuilt_dataset import write_reference_data
 
     return write_reference_data(quick_curves, work_dir / "fem_data", mode, work_dir / "fem", log)
 

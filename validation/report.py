@@ -19,7 +19,7 @@ from densecontact.io import atomic_write_text
 from .candidates import CANDIDATES
 from .candidates import candidate as candidate_named
 from .cases import DENSE, ERROR_WINDOW, HELD_OUT, HYDROSTATIC_CASES, TRAINING
-from .study_fem_dataset import LOADING_PERIODS, RATE_BAND_FACTOR, RATE_LEVEL, RATE_PERIODS, RATE_SAFETY
+from .fem_data import LOADING_PERIODS, RATE_BAND_FACTOR, RATE_LEVEL, RATE_PERIODS, RATE_SAFETY
 
 RATE_EXTRAPOLATION = RATE_BAND_FACTOR / RATE_SAFETY
 

@@ -19,7 +19,7 @@ Silently-wrong checks, per system:
 - **FEM** (hydrostatic octant): hourglass energy < 5 % of the internal energy at the end; smallest
   scaled Jacobian > 0; energy balance |W_ext − ΣE|/W_ext < 1 %; the three wall forces equal to
   0.1 %; a smooth force (no fall below its running maximum > 1 %, deviation from a moving
-  quadratic < 2 %, :func:`validation.stiff_cases_fem.smoothness`; for ν = 0.49 also on the
+  quadratic < 2 %, :func:`fem_reference.force_smoothness`; for ν = 0.49 also on the
   dataset's curves); past full density (D > 0.999) the pressure on the bulk law,
   |P/[κ(1 − V/V_p0)] − 1| < 2 %; for a time-step factor, the final force within 1 % of the run at
   half the estimated critical step.
@@ -349,7 +349,7 @@ def _initial_bound(law):
 
 def random_packing_rows(dem_runs):
     """The error-vs-cost compactions at time-step factors 1 and 0.5 against the smallest factor."""
-    from .error_vs_cost import _pressure_density_error
+    from .dem_runs import pressure_density_error
 
     dt_rate = min(dem_runs, key=lambda key: key[1])[0]  # the time-step study's inertial number
     by_factor = {factor: run for (rate, factor), run in dem_runs.items() if rate == dt_rate}
@@ -361,7 +361,7 @@ def random_packing_rows(dem_runs):
         if factor == smallest:
             continue
         history = by_factor[factor].history
-        median, largest = _pressure_density_error(history, by_factor[smallest].history)
+        median, largest = pressure_density_error(history, by_factor[smallest].history)
         finite = all(np.all(np.isfinite(history[k])) for k in ("pressure", "relative_density"))
         n = by_factor[factor].directory.name.split("_")[1]
         tolerance = RANDOM_PACKING_TOLERANCE.get(int(n[1:]), 0.03)

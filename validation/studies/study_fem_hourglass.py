@@ -17,7 +17,7 @@ little when the moduli are halved is not an artefact of the stabilisation; one t
 most as accurate as that change (the stabilisation cannot be removed: s → 0 lets the hourglass
 modes go free).
 
-    nice -n 15 python validation/study_fem_hourglass.py [--n 8,12 --scales 1,0.5,0.25 --periods 120 --runs /work/runs/fem/hourglass]
+    nice -n 15 python -m validation.studies.study_fem_hourglass [--n 8,12 --scales 1,0.5,0.25 --periods 120 --runs /work/runs/fem/hourglass]
 """
 
 import argparse

@@ -16,7 +16,7 @@ Two measurements, side by side in one run, of the hydrostatic scene of the datas
 Load average before and after every figure (other processes distort them). The issue-4 goals:
 ν = 0.3 in ≤ 5 min and ν = 0.49 in ≤ 15 min on 2 cores.
 
-    flock /tmp/densecontact-heavy.lock python validation/bench_fem_scenes.py [--nu 0.3,0.49 --threads 1,2 --segment 0.2 --full 0.3]
+    flock /tmp/densecontact-heavy.lock python -m validation.benchmarks.bench_fem_scenes [--nu 0.3,0.49 --threads 1,2 --segment 0.2 --full 0.3]
 """
 
 import argparse

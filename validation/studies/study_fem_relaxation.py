@@ -1,6 +1,6 @@
 """Relaxed wall forces: does the loading-rate error of fem_reference relax away at fixed walls?
 
-The hydrostatic scene loads continuously over P·T₁ (``validation/study_fem_rate.py``: its wall
+The hydrostatic scene loads continuously over P·T₁ (``validation/studies/study_fem_rate.py``: its wall
 forces change by up to 1 % (ν = 0.3) and 4 % (ν = 0.49) when P doubles from 30). This study runs
 the same scene and, at a set of wall positions ρ = w/R_p0, branches off: it saves the state, holds
 the walls at exactly ρ with damping ratio 1 (every mode decays at least like (1 + ω₁t) e^(−ω₁t))
@@ -13,7 +13,7 @@ If the relaxed forces of P and 2P agree where the dynamic ones do not, the rate 
 dynamic lag and relaxed branch points give quasi-static reference values; if not, the loading
 rate has changed the plastic state itself.
 
-    nice -n 15 python validation/study_fem_relaxation.py [--n 12 --periods 30,60 --points 20 --hold 2]
+    nice -n 15 python -m validation.studies.study_fem_relaxation [--n 12 --periods 30,60 --points 20 --hold 2]
 """
 
 import argparse
@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from fem_reference import Material, WallSchedule, hydrostatic, octant_mesh
-from validation.study_fem_rate import MESH_M
+from validation.studies.study_fem_rate import MESH_M
 
 RADIUS = 0.5e-3
 

@@ -5,7 +5,7 @@ volume error against πR³/6 and the fitted convergence rate; then, on coarse me
 time step from power iteration on M⁻¹K (K by central differences of the internal forces) against
 the step the solver takes at safety 1, for ν = 0.3 and 0.49 and both stabilisations.
 
-    python validation/study_fem_mesh.py
+    python -m validation.studies.study_fem_mesh
 """
 
 import math

@@ -24,7 +24,7 @@ figures for LAMMPS on 1 against 2 ranks, the scatter between two realisations of
 Run (a long production run, tens of minutes: niced and resumable, finished runs in ``--out`` are
 reused)::
 
-    nice -n 15 python -m validation.study_lammps_agreement --out runs/lammps_agreement
+    nice -n 15 python -m validation.studies.study_lammps_agreement --out runs/lammps_agreement
 """
 
 import argparse
@@ -213,7 +213,7 @@ def main(argv=None):
               f"{100 * floor:.2f} % / {100 * floor_mean:.2f} % | {100 * floor_binned:.2f} % | {p_mini:.4g} / "
               f"{p_lmp:.4g} Pa | {d_end:.4f} | {w_mini:.0f} s / {w2:.0f} s / {w1:.0f} s | {steps} |")
     print(f"\nload average at the end: {os.getloadavg()} (wall times of a shared machine; throughput: "
-          "validation/bench_lammps.py)")
+          "validation/benchmarks/bench_lammps.py)")
 
 
 if __name__ == "__main__":

@@ -1,14 +1,15 @@
 """The FEM reference data rebuilt by the main job's ``--full`` mode, in the committed dataset's format.
 
 From the hydrostatic runs at three mesh levels it writes, into its own directory, what
-``validation/study_fem_dataset.py`` writes into ``validation/data/fem/``: ``<case>.csv`` (the
-finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error at
-every row, by that script's :func:`richardson`, and the loading-rate error of the n = 12 level
-against a slow run over twice the mode's loading time made here, by its :func:`rate_error`), the triaxial
-paths and the rigid-plastic hydrostatic check (at the three levels too, with its convergence
-table), all over the mode's loading time (the dataset's ``LOADING_PERIODS`` in ``--full``; the
-closed die over ``CLOSED_DIE_FACTOR`` times that), and ``index.csv`` (case, level, file, wall
-time). The comparison stages then read this directory exactly as they read the committed one.
+``validation/studies/study_fem_dataset.py`` writes into ``validation/data/fem/``: ``<case>.csv``
+(the finest level), ``convergence_<case>.csv`` (the levels, the Richardson value, order and error
+at every row, by :func:`validation.fem_data.richardson`, and the loading-rate error of the n = 12
+level against a slow run over twice the mode's loading time made here, by
+:func:`validation.fem_data.rate_error`), the triaxial paths and the rigid-plastic hydrostatic
+check (at the three levels too, with its convergence table), all over the mode's loading time
+(the dataset's ``LOADING_PERIODS`` in ``--full``; the closed die over ``CLOSED_DIE_FACTOR`` times
+that), and ``index.csv`` (case, level, file, wall time). The comparison stages then read this
+directory exactly as they read the committed one.
 """
 
 import csv
@@ -18,22 +19,16 @@ from pathlib import Path
 import numpy as np
 
 from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, Case, case_by_name, triaxial_case_name, triaxial_final_position
-from .fem_data import quick_hydrostatic, quick_triaxial
+from .fem_data import (
+    RATE_LEVEL, RIGID_PLASTIC, quick_hydrostatic, quick_triaxial, rate_columns, richardson, slow_case,
+    triaxial_loading_periods, write_csv,
+)
 
 QUANTITIES = ("force_x", "area_x", "equivalent_radius")
 
 
-def _write_columns(path, columns):
-    """A dict of equal-length arrays as CSV, in the dataset's format (the dataset script's writer)."""
-    from .study_fem_dataset import write_csv
-
-    write_csv(path, columns)
-
-
 def convergence_columns(levels):
     """Richardson table of three curves (dict n -> FemCurve with the same rows), as columns."""
-    from .study_fem_dataset import richardson
-
     ns = sorted(levels)
     h = tuple(1.0 / n for n in ns)
     rows = min(len(levels[n].rho) for n in ns)
@@ -50,9 +45,7 @@ def convergence_columns(levels):
 def slow_run_columns(curve, name, runs_dir, rows, loading_periods):
     """The slow run of case ``name`` at ``curve``'s level (twice ``loading_periods``, the loading
     time of ``curve`` in T₁), run or read back here, and the dataset's loading-rate columns
-    (``study_fem_dataset.rate_columns``) of ``curve``'s first ``rows`` rows against it."""
-    from .study_fem_dataset import rate_columns, slow_case
-
+    (:func:`validation.fem_data.rate_columns`) of ``curve``'s first ``rows`` rows against it."""
     directory = Path(runs_dir) / f"{slow_case(name, 2 * loading_periods)}_n{curve.n}"
     slow = quick_hydrostatic(case_by_name(name), curve.n, directory, loading_periods=2 * loading_periods)
     return rate_columns(curve.rho[:rows], curve.force[:rows], slow.rho, slow.force,
@@ -63,7 +56,7 @@ def _write_levels(out_dir, name, by_level, index):
     """Write ``<name>.csv`` from the finest of ``by_level`` (level -> FemCurve), append one index row
     per level, and return the convergence columns (None below three levels)."""
     finest = by_level[max(by_level)]
-    _write_columns(out_dir / f"{name}.csv", finest.history)
+    write_csv(out_dir / f"{name}.csv", finest.history)
     index += [{"case": name, "n": n, "file": f"{name}.csv" if curve is finest else "", "wall_time_seconds": curve.wall_time}
               for n, curve in sorted(by_level.items())]
     return convergence_columns(by_level) if len(by_level) >= 3 else None
@@ -72,8 +65,6 @@ def _write_levels(out_dir, name, by_level, index):
 def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
     """Write the reference directory from ``curves`` (case name -> [FemCurve]); return its path."""
     from fem_reference.scenes import DEFAULT_LOADING_PERIODS
-
-    from .study_fem_dataset import RATE_LEVEL, RIGID_PLASTIC, triaxial_loading_periods
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -86,14 +77,14 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
                 periods = DEFAULT_LOADING_PERIODS if mode.loading_periods is None else mode.loading_periods
                 table.update(slow_run_columns(by_level[RATE_LEVEL], name, runs_dir,
                                               len(table["relative_position_x"]), periods))
-            _write_columns(out_dir / f"convergence_{name}.csv", table)
+            write_csv(out_dir / f"convergence_{name}.csv", table)
     n = mode.triaxial_level
     for path, rates in TRIAXIAL_PATHS.items():
         stem = triaxial_case_name(path)
         periods = None if mode.loading_periods is None else triaxial_loading_periods(path, mode.loading_periods)
         history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(runs_dir) / f"{stem}_n{n}",
                                  triaxial_final_position(path), loading_periods=periods)
-        _write_columns(out_dir / f"{stem}.csv", history)
+        write_csv(out_dir / f"{stem}.csv", history)
         index.append({"case": stem, "n": n, "file": f"{stem}.csv", "wall_time_seconds": math.nan})
         log(f"  triaxial {path} n={n} done")
     # at every hydrostatic level: its hourglass share is large
@@ -101,7 +92,7 @@ def write_reference_data(curves, out_dir, mode, runs_dir, log=print):
                                   loading_periods=mode.loading_periods) for m in mode.hydrostatic_levels}
     table = _write_levels(out_dir, RIGID_PLASTIC, rigid, index)
     if table is not None:
-        _write_columns(out_dir / f"convergence_{RIGID_PLASTIC}.csv", table)
+        write_csv(out_dir / f"convergence_{RIGID_PLASTIC}.csv", table)
     log(f"  rigid-plastic hydrostatic n={sorted(rigid)} done")
     with open(out_dir / "index.csv", "w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, ["case", "n", "file", "wall_time_seconds"])

@@ -2,7 +2,7 @@
 
 Run (heavy; never overlap with other benchmarks)::
 
-    flock /tmp/densecontact-heavy.lock python -m validation.bench_dem_contact
+    flock /tmp/densecontact-heavy.lock python -m validation.benchmarks.bench_dem_contact
 
 Prints, from one run on this machine:
 
@@ -39,22 +39,11 @@ from densecontact.io import environment
 from dem_contact._frenning_kernels import parameter_tuple
 from dem_contact._geometry_kernels import R_BAR_IMPINGEMENT, stage_one_area
 from densecontact.numba_options import CONTRACT_OPTIONS, NUMBA_OPTIONS
+from validation.law_timing import pair_force_loop
 
 E, NU, SIGMA, RADIUS = 10e9, 0.3, 100e6, 0.5e-3
 N_CONTACTS = 2_000_000
 REPEATS = 9
-
-
-@numba.njit(**NUMBA_OPTIONS)
-def _pair_loop(law_id, params, table, distance, req_i, req_j, radius):
-    """Sum of forces and stiffnesses over all contacts (keeps the compiler from dropping work)."""
-    total = 0.0
-    for k in range(distance.size):
-        force, stiffness, _, _, _ = engine.pair_force(
-            law_id, params, table, distance[k], radius, radius, req_i[k], req_j[k], 0.0
-        )
-        total += force + 1e-9 * stiffness
-    return total
 
 
 @numba.njit(**NUMBA_OPTIONS)
@@ -169,7 +158,7 @@ def throughput():
         "Frenning tabulated": table,
         "Frenning tabulated, tabulated_pair_force": table,
     }
-    loops = {name: _pair_loop for name in laws} | {
+    loops = {name: pair_force_loop for name in laws} | {
         "Frenning tabulated, tabulated_pair_force": _tabulated_loop
     }
     distance, req_i, req_j = _contacts(hydrostatic)

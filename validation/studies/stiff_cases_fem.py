@@ -20,7 +20,7 @@
 Runs are kept in ``--runs``; a finished run there is reused only if it is the same scene (the
 dataset's ν = 0.49 runs at n = 24 are: ``--runs /work/runs/fem480 --loading-periods 480``).
 
-    nice -n 15 python validation/stiff_cases_fem.py [--n 24 --yield-stress 200e6,100e6 --runs /work/runs/fem
+    nice -n 15 python -m validation.studies.stiff_cases_fem [--n 24 --yield-stress 200e6,100e6 --runs /work/runs/fem
                                                       --loading-periods 30]
 """
 

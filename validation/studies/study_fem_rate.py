@@ -15,11 +15,11 @@ fast run of level n: for the first and last loading time it predicts the slow fo
 as F_fast(n) + [F_slow(M) − F_fast(M)] and prints the largest and median error of that
 prediction next to that of the uncorrected fast run, and how often the fast run's error at level
 n leaves the rate-error band of level M, without and with the safety factor that makes it the
-dataset's FEM uncertainty (``study_fem_dataset.RATE_SAFETY``).
+dataset's FEM uncertainty (``validation.fem_data.RATE_SAFETY``).
 
-    nice -n 15 python validation/study_fem_rate.py [--n 12 --cases 0.3:100e6,0.49:100e6 --periods 15,30,60]
-    nice -n 15 python validation/study_fem_rate.py --n 16 --periods 30,480 --correct-from 12
-    nice -n 15 python validation/study_fem_rate.py --n 16 --cases 0.3:100e6 --rates 1,0,0 --to 0.6 --periods 480,960
+    nice -n 15 python -m validation.studies.study_fem_rate [--n 12 --cases 0.3:100e6,0.49:100e6 --periods 15,30,60]
+    nice -n 15 python -m validation.studies.study_fem_rate --n 16 --periods 30,480 --correct-from 12
+    nice -n 15 python -m validation.studies.study_fem_rate --n 16 --cases 0.3:100e6 --rates 1,0,0 --to 0.6 --periods 480,960
 """
 
 import argparse
@@ -31,7 +31,7 @@ import numpy as np
 from fem_reference import Material, hydrostatic, octant_mesh, triaxial
 from fem_reference.scenes import DEFAULT_DAMPING, DEFAULT_RAMP_PERIODS
 from validation.fem_data import run_scene
-from validation.study_fem_dataset import RATE_SAFETY, at_positions, change_over, rate_error
+from validation.fem_data import RATE_SAFETY, at_positions, change_over, rate_error
 
 RADIUS = 0.5e-3
 MESH_M = {6: 4, 8: 6, 12: 8, 16: 11, 24: 16}
@@ -94,7 +94,7 @@ def correction_errors(fast, slow, coarse_fast, coarse_slow):
     the dataset's CSVs), against the slow run of the fine level: (max, median) of the fast run,
     (max, median) of the fast run corrected by the coarse level's change F_slow − F_fast, and the
     fraction of rows and the largest amount by which the fast run's error exceeds the coarse
-    level's rate-error band (``study_fem_dataset.rate_error``, the dataset's FEM uncertainty)."""
+    level's rate-error band (``validation.fem_data.rate_error``, the dataset's FEM uncertainty)."""
     fast = {name: values[::2] for name, values in fast.items()}  # the dataset's rows (Δρ ≈ 0.001)
     rho = fast["relative_position_x"]
     inside = (rho >= RANGE[0]) & (rho <= RANGE[1])
