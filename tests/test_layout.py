@@ -6,6 +6,8 @@ functions alike, so a lazy import counts), relative imports resolved against the
 """
 
 import ast
+import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -80,3 +82,41 @@ def test_the_engine_packages_never_import_the_validation(package):
     offending = {str(p.relative_to(ROOT)): m for p in (ROOT / package).rglob("*.py")
                  for m in imported_modules(p) if m == "validation" or m.startswith("validation.")}
     assert not offending
+
+
+MACHINE_PATH = re.compile(
+    r"(?<![\w:/.~$-])/(?:work|tmp|root|home|Users|opt|mnt|scratch|srv|var/tmp|usr/local)/"  # absolute paths of one machine
+    r"|(?<![\w.])/[\w./-]*\bvenv/bin\b"  # an absolute virtual environment
+    r"|\bflock\b"  # a lock file of one machine's benchmark queue
+    r"|\b[A-Z]:\\[\w\\]")  # a Windows drive
+"""What only exists on one machine. Home-relative caches (``~/.cache``, ``$XDG_CACHE_HOME``), the
+OS temporary directory asked for at run time (``tempfile``) and ``#!/usr/bin/env`` are portable."""
+
+
+def tracked_text_files():
+    try:
+        listed = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z"], capture_output=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout: the tracked files are unknown")
+    for name in listed.decode().split("\0"):
+        path = ROOT / name
+        if name and path.is_file() and path != Path(__file__).resolve():
+            data = path.read_bytes()
+            if b"\0" not in data:  # not a binary (PNG)
+                yield name, data.decode("utf-8", errors="replace")
+
+
+def test_the_machine_path_pattern_catches_what_it_should():
+    caught = ["--out /" + "work/runs/fem480/a", "default=\"/" + "tmp/fem_bench\"", "/" + "home/user/x",
+              "/" + "opt/venv/bin/python", "fl" + "ock x.lock python", "C:\\" + "Users"]
+    portable = ["#!/usr/bin/env bash", "~/.cache/densecontact", "$HOME/.cache", ".venv/bin/python -m pytest",
+                "runs/fem480/a", "https://example.org/home/page", "tempfile.gettempdir()"]
+    assert all(MACHINE_PATH.search(text) for text in caught)
+    assert not any(MACHINE_PATH.search(text) for text in portable)
+
+
+def test_no_tracked_file_names_a_machine_path():
+    """Code, data (index.csv commands), docs and README: run directories are repo-relative."""
+    found = [f"{name}:{text.count(chr(10), 0, m.start()) + 1}: {m.group(0)}"
+             for name, text in tracked_text_files() for m in MACHINE_PATH.finditer(text)]
+    assert not found, "\n".join(found)

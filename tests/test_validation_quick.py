@@ -4,7 +4,7 @@ This is the accuracy regression test of the contact laws against the committed F
 (``validation/data/fem/``): the same calibration and error measures as ``python -m validation``
 (:mod:`validation.hydrostatic_comparison`), for the laws that carry the report's verdicts. A change
 in ``dem_contact`` (formulas, the R_eq solve, the bulk branch) or in the dataset that moves the
-errors past the accepted bounds fails here. The goal of issue 6 is 5 % median and 10 % maximum
+errors past the accepted bounds fails here. The accuracy goal is 5 % median and 10 % maximum
 over ρ ∈ [0.78, 0.98] on held-out data, and better than every baseline above D = 0.9. The proposal
 (P-1) meets it (measured with the n = 16–24 files: median 1.8–3.5 %, maximum 7–9 %) and is held
 to it. Model A+G misses the goal (median 5–7 %, maximum 15–22 %) and is held to the bounds it was
@@ -21,7 +21,7 @@ from validation.fem_data import DATA_DIR, RATE_LEVEL, RATE_PERIODS, convergence
 from validation.hydrostatic_comparison import error_rows, fem_uncertainty, hydrostatic_curves
 
 PROPOSED_ACCEPTED = (0.05, 0.10)
-"""Held-out (median, maximum) error bounds of the proposal (P-1): the goal of issue 6."""
+"""Held-out (median, maximum) error bounds of the proposal (P-1): the accuracy goal itself."""
 MODEL_A_G_ACCEPTED = (0.07, 0.25)
 """Held-out (median, maximum) error bounds Model A+G (calibrated α, β) was accepted with."""
 BASELINES = ("Storåkers", "Thornton–Ning", "Truncated geometry",  # α calibrated like the law's

@@ -16,7 +16,7 @@ def main(argv=None):
     parser.add_argument("--full", action="store_true",
                         help="rerun the FEM at n = 12, 16, 24 and the DEM at N = 2000 (hours; resumable)")
     parser.add_argument("--work", default=None,
-                        help="directory of the runs (quick: a temporary one; full: ~/.cache/densecontact/validation-full)")
+                        help="directory of the runs (quick: a temporary one; full: runs/validation-full)")
     parser.add_argument("--report", default=None, help="path of REPORT.md (default: validation/REPORT.md)")
     args = parser.parse_args(argv)
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")

@@ -48,12 +48,6 @@ def relative_errors(candidate, case, curve, parameters=None, window=ERROR_WINDOW
     return rho, predicted / curve.force[inside] - 1.0, curve.density[inside]
 
 
-def case_errors(candidate, case, curve, parameters=None, window=ERROR_WINDOW):
-    """The :class:`CaseErrors` of ``candidate`` on ``curve``."""
-    _, errors, density = relative_errors(candidate, case, curve, parameters, window)
-    return CaseErrors.from_errors(errors, density)
-
-
 @dataclass(frozen=True)
 class Calibration:
     """Result of :func:`calibrate`: the parameters, and the fit's quality on the training rows."""

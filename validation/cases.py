@@ -15,9 +15,11 @@ YOUNGS_MODULUS = 10e9
 RADIUS = 0.5e-3
 """Initial particle radius R_p0 [m] of every case."""
 ERROR_WINDOW = (0.78, 0.98)
-"""Range of ρ = w/R_p0 over which force errors are reported (issue 6)."""
+"""Range of ρ = w/R_p0 over which force errors are reported: that of the accuracy goal (5 % median
+and 10 % maximum force error on held-out cases)."""
 DENSE = 0.9
-"""Relative density D above which the law must beat every baseline (issue 6)."""
+"""Relative density D above which the law must beat every baseline (the accuracy goal): the
+regime where independent-contact laws fail and the R_eq-reduced law is meant to hold."""
 
 
 @dataclass(frozen=True)

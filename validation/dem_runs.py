@@ -88,8 +88,3 @@ def pressure_density_error(history, reference):
     base = np.interp(grid, reference["relative_density"], np.log(np.maximum(reference["pressure"], 1e-30)))
     errors = np.abs(np.expm1(values - base))
     return float(np.median(errors)), float(np.max(errors))
-
-
-def particle_pressure(req_ratio, case=DEM_CASE):
-    """Particle pressure p = κ(1 − J) [Pa] from R_eq/R_p0 (S-4, J = (R_eq/R_p0)³)."""
-    return case.bulk_modulus * (1.0 - np.asarray(req_ratio) ** 3)

@@ -183,7 +183,8 @@ def convergence(name, data_dir=DATA_DIR):
     return read_csv_columns(path) if path.exists() else None
 
 
-def _finished(directory):
+def finished(directory):
+    """Whether ``directory`` holds a run that finished (its ``outcome.json`` says so)."""
     outcome = Path(directory) / "outcome.json"
     return outcome.exists() and json.loads(outcome.read_text())["status"] == "finished"
 
@@ -196,7 +197,7 @@ def run_scene(scene, directory, frames=0):
     another scene (say, another loading time) in ``directory`` is a ``ValueError``, not a result.
     """
     directory = Path(directory)
-    if _finished(directory):
+    if finished(directory):
         if io.read_run_json(directory)["parameters"] != scene.record(frames):
             raise ValueError(f"directory={str(directory)!r} holds a finished run of another scene or options; "
                              "remove it or choose another work directory")

@@ -15,7 +15,8 @@
 7. **report**: ``REPORT.md`` and its figures (:mod:`validation.report`).
 
 Runs go into ``work_dir``; each is read back if finished and resumed if interrupted, so a killed
-``--full`` run continues where it stopped. Quick mode uses a fresh temporary directory unless a
+``--full`` run continues where it stopped (default ``runs/validation-full``, relative to the
+working directory; ``runs/`` is git-ignored). Quick mode uses a fresh temporary directory unless a
 ``work_dir`` is given, so that its stage timings are real.
 """
 
@@ -30,6 +31,8 @@ from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS, triaxial_case_name
 from .fem_data import DATA_DIR, LOADING_PERIODS, dataset_curve
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+FULL_WORK_DIR = Path("runs") / "validation-full"
+"""Default run directory of ``--full`` (relative to the working directory, git-ignored)."""
 
 
 @dataclass(frozen=True)
@@ -122,7 +125,7 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
         temporary = tempfile.mkdtemp(prefix="densecontact-validation-")
         work_dir = temporary
     elif work_dir is None:
-        work_dir = Path.home() / ".cache" / "densecontact" / "validation-full"
+        work_dir = FULL_WORK_DIR
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
     log(f"validation ({mode.name}): work directory {work_dir}, report {report_path}; "

@@ -97,7 +97,7 @@ before the run {load} (1, 5, 15 min). Every number and figure below comes from t
 
 
 def summary_section(context):
-    """The goal of issue 6 checked, in plain words with the numbers (derived from the tables)."""
+    """The accuracy goal checked, in plain words with the numbers (derived from the tables)."""
     result = context.hydrostatic
     a_g_met, a_g_text = goal_verdict(result, "Model A+G")
     p1_met, p1_text = goal_verdict(result, "Proposed (P-1)")
@@ -107,7 +107,7 @@ def summary_section(context):
                "Model A+G (α, β calibrated) **misses** the goal" + (
                    "; the state-dependent pressure (P-1) proposed in §1 **meets** it." if p1_met else
                    "; the proposed state-dependent pressure (P-1) of §1 misses it too, by less (details below)."))
-    return f"""## Summary: the goal of issue 6
+    return f"""## Summary: the accuracy goal
 
 Goal: Model A+G within {GOAL_MEDIAN:.0%} median and {GOAL_MAX:.0%} maximum relative force error of the
 FEM over ρ ∈ [{lo}, {hi}] for the hydrostatic cases on held-out data (calibrated on

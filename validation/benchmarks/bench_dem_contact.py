@@ -2,7 +2,7 @@
 
 Run (heavy; never overlap with other benchmarks)::
 
-    flock /tmp/densecontact-heavy.lock python -m validation.benchmarks.bench_dem_contact
+    python -m validation.benchmarks.bench_dem_contact
 
 Prints, from one run on this machine:
 

@@ -13,7 +13,7 @@ Prints, side by side from one run on this machine:
 
 Run under the heavy-compute lock::
 
-    flock /tmp/densecontact-heavy.lock /work/venv/bin/python -m validation.benchmarks.bench_dem_mini
+    python -m validation.benchmarks.bench_dem_mini
 
 Timings are medians of ``--repeats`` runs; the load average is printed next to them.
 """

@@ -5,7 +5,7 @@ enough for plasticity and contact to be active, then times chunks of steps with 
 threads alternately, side by side in one process, and prints the medians, their ratio, the
 element pass and node pass alone, and the load average (other processes distort the figures).
 
-    flock /tmp/densecontact-heavy.lock python -m validation.benchmarks.bench_fem [--n 24 --m 16 --repeats 5]
+    python -m validation.benchmarks.bench_fem [--n 24 --m 16 --repeats 5]
 """
 
 import argparse

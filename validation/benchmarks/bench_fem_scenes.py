@@ -13,10 +13,10 @@ Two measurements, side by side in one run, of the hydrostatic scene of the datas
   (steps/s). The projection is a lower bound: the step shrinks as the elements are compressed
   (where ``--full`` ran the same ν, the two are printed together so the bias is visible).
 
-Load average before and after every figure (other processes distort them). The issue-4 goals:
-ν = 0.3 in ≤ 5 min and ν = 0.49 in ≤ 15 min on 2 cores.
+Load average before and after every figure (other processes distort them). The speed goals
+(the paper mesh to ρ = 0.78): ν = 0.3 in ≤ 5 min and ν = 0.49 in ≤ 15 min on 2 cores.
 
-    flock /tmp/densecontact-heavy.lock python -m validation.benchmarks.bench_fem_scenes [--nu 0.3,0.49 --threads 1,2 --segment 0.2 --full 0.3]
+    python -m validation.benchmarks.bench_fem_scenes [--nu 0.3,0.49 --threads 1,2 --segment 0.2 --full 0.3]
 """
 
 import argparse
@@ -78,7 +78,7 @@ def main():
     parser.add_argument("--segment", type=float, default=0.2, help="fraction of the loading time (0: none)")
     parser.add_argument("--full", default="0.3", help="ν of the end-to-end runs on the last thread count ('': none)")
     parser.add_argument("--n", type=int, default=24)
-    parser.add_argument("--runs", default="/tmp/fem_bench")
+    parser.add_argument("--runs", default="runs/bench_fem_scenes")
     args = parser.parse_args()
     threads = [int(t) for t in args.threads.split(",")]
     m = round(2 * args.n / 3)

@@ -11,7 +11,7 @@ machine's load hits all), with min-max and the load average.
 
 Run under the heavy-compute lock::
 
-    flock /tmp/densecontact-heavy.lock python -m validation.benchmarks.bench_lammps
+    python -m validation.benchmarks.bench_lammps
 """
 
 import argparse

@@ -18,9 +18,9 @@
    2× the estimate (past the check) is caught as a DivergenceError with its step and time.
 
 Runs are kept in ``--runs``; a finished run there is reused only if it is the same scene (the
-dataset's ν = 0.49 runs at n = 24 are: ``--runs /work/runs/fem480 --loading-periods 480``).
+dataset's ν = 0.49 runs at n = 24 are: ``--runs runs/fem480 --loading-periods 480``).
 
-    nice -n 15 python -m validation.studies.stiff_cases_fem [--n 24 --yield-stress 200e6,100e6 --runs /work/runs/fem
+    nice -n 15 python -m validation.studies.stiff_cases_fem [--n 24 --yield-stress 200e6,100e6 --runs runs/fem
                                                       --loading-periods 30]
 """
 
@@ -95,7 +95,7 @@ def main():
     parser.add_argument("--n", type=int, default=24)
     parser.add_argument("--bulk-n", type=int, default=12)
     parser.add_argument("--yield-stress", default="200e6,100e6", help="σy of the ν = 0.49 rows [Pa]")
-    parser.add_argument("--runs", default="/work/runs/fem")
+    parser.add_argument("--runs", default="runs/fem")
     parser.add_argument("--loading-periods", type=float, default=DEFAULT_LOADING_PERIODS,
                         help=f"loading time of the ν = 0.49 rows [T1] ({DEFAULT_LOADING_PERIODS:g}; the dataset's: 480)")
     args = parser.parse_args()

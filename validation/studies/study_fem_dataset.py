@@ -24,8 +24,8 @@ each is resumable with ``--resume DIR``). ``extract`` reads the finished runs an
 ``replace --case CASE`` rewrites one triaxial run's files (:func:`replace`), for a run redone when
 the others are not at hand.
 
-    python -m validation.studies.study_fem_dataset commands [--runs /work/runs/fem480]
-    python -m validation.studies.study_fem_dataset extract  [--runs /work/runs/fem480]
+    python -m validation.studies.study_fem_dataset commands [--runs runs/fem480]
+    python -m validation.studies.study_fem_dataset extract  [--runs runs/fem480]
     python -m validation.studies.study_fem_dataset replace --case triaxial_closed_die_nu0.30_sy100 [--runs …]
 """
 
@@ -44,7 +44,8 @@ from densecontact import io
 from validation.cases import triaxial_case_name, triaxial_final_position
 from validation.fem_data import (
     DATA_DIR as DATA, LEVELS, LOADING_PERIODS, RATE_BAND_FACTOR, RATE_BAND_ROWS, RATE_LEVEL, RATE_PERIODS,
-    RIGID_PLASTIC, relative_change, rate_columns, richardson, slow_case, triaxial_loading_periods, write_csv,
+    RIGID_PLASTIC, finished, relative_change, rate_columns, richardson, slow_case, triaxial_loading_periods,
+    write_csv,
 )
 
 HYDROSTATIC = [(nu, sy) for nu in (0.3, 0.4, 0.45, 0.49) for sy in (100, 200)]
@@ -52,8 +53,9 @@ TRIAXIAL = {"closed_die": "1,0,0", "1-0.5-0.5": "1,0.5,0.5", "1-1-0.5": "1,1,0.5
 QUANTITIES = ("force_x", "area_x", "tributary_area_x", "equivalent_radius")
 PLATES = "rigid_plastic_plates_nu0.30_sy10"
 SMOOTHING_ROWS = 11  # of the CSV rows, Δρ ≈ 0.001 apart
-RUNS = "/work/runs/fem480"
-"""Where the runs are (default of ``--runs``; the commands in ``index.csv`` name that directory)."""
+RUNS = "runs/fem480"
+"""Where the runs are, relative to the repository root (default of ``--runs``; the commands in
+``index.csv`` name that directory)."""
 TABLE_RHO = (0.98, 0.95, 0.90, 0.85, 0.82, 0.81, 0.80, 0.79, 0.78)
 README_HEAD = Path(__file__).resolve().parents[1] / "templates" / "fem_data_readme_head.md"
 """The data README up to its column table, with ``RATE_OVERVIEW`` and ``ROW_SPACING`` to fill in."""
@@ -105,11 +107,6 @@ def check_loading_time(directory, arguments):
     if not math.isclose(run, planned, rel_tol=1e-12):
         raise ValueError(f"{directory} was loaded over {run:g} T₁, the plan says {planned:g} T₁: "
                          "point --runs at the dataset's runs")
-
-
-def finished(directory):
-    outcome = Path(directory) / "outcome.json"
-    return outcome.exists() and json.loads(outcome.read_text())["status"] == "finished"
 
 
 def rows_every(history, stride=2):

@@ -7,7 +7,7 @@ reaction, V/V0, hourglass energy / external work, E_kin / external work and the 
 error, then the relative γ–h difference of the force per mesh. First, the patch-test error of both
 variants on distorted blocks.
 
-    flock /tmp/densecontact-heavy.lock python -m validation.studies.study_fem_element [--meshes 6,8,12]
+    python -m validation.studies.study_fem_element [--meshes 6,8,12]
 """
 
 import argparse

@@ -6,7 +6,7 @@ prints FE/Hertz at both δ (Hertz: F = (4/3) E* √R δ^(3/2), E* = E/(1 − ν�
 the wall force against the symmetry-plane reaction, the nodes in contact, the hourglass share of
 the stored energy, the energy-balance error, and the wall time.
 
-    flock /tmp/densecontact-heavy.lock python -m validation.studies.study_fem_hertz [--meshes 8,12,16,24]
+    python -m validation.studies.study_fem_hertz [--meshes 8,12,16,24]
 """
 
 import argparse

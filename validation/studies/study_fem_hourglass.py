@@ -17,7 +17,7 @@ little when the moduli are halved is not an artefact of the stabilisation; one t
 most as accurate as that change (the stabilisation cannot be removed: s → 0 lets the hourglass
 modes go free).
 
-    nice -n 15 python -m validation.studies.study_fem_hourglass [--n 8,12 --scales 1,0.5,0.25 --periods 120 --runs /work/runs/fem/hourglass]
+    nice -n 15 python -m validation.studies.study_fem_hourglass [--n 8,12 --scales 1,0.5,0.25 --periods 120 --runs runs/fem/hourglass]
 """
 
 import argparse
@@ -88,7 +88,7 @@ def main():
     parser.add_argument("--n", default="8,12", help="mesh levels")
     parser.add_argument("--scales", default="1,0.5,0.25", help="factors on the hourglass moduli, the reference first")
     parser.add_argument("--periods", type=float, default=120.0, help="loading time [T₁]")
-    parser.add_argument("--runs", default="/work/runs/fem/hourglass")
+    parser.add_argument("--runs", default="runs/fem/hourglass")
     args = parser.parse_args()
     scales = [float(s) for s in args.scales.split(",")]
     for n in (int(v) for v in args.n.split(",")):

@@ -124,7 +124,7 @@ def main():
     parser.add_argument("--outputs", type=int, default=440,
                         help="history rows per run (the dataset's 440 rows are 5e-4 apart in ρ; more rows "
                              "remove the error of interpolating one run at the other's ρ where F is steep)")
-    parser.add_argument("--runs", default="/work/runs/fem/rate")
+    parser.add_argument("--runs", default="runs/fem/rate")
     parser.add_argument("--correct-from", type=int, default=None, metavar="M",
                         help="also correct the fast run by the rate change of mesh level M (module docstring)")
     args = parser.parse_args()
