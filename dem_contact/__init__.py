@@ -1,7 +1,7 @@
 """Normal contact laws for elastoplastic spheres at high relative density, for DEM engines.
 
 The heart is the R_eq-reduced mechanistic law of Frenning (2015), reconstructed in
-``shared/design/model.md``: :class:`FrenningLaw`, its hydrostatic geometry and master curve in
+``docs/model.md``: :class:`FrenningLaw`, its hydrostatic geometry and master curve in
 :mod:`dem_contact.hydrostatic`, the volumetric energies in :mod:`dem_contact.bulk`, and a tabulated
 fast path (:func:`tabulate`; :func:`tabulate_master_curve` for the per-particle variant). The classic independent-contact laws (:class:`HertzLaw`,
 :class:`ThorntonNingLaw`, :class:`StorakersLaw`, :class:`TruncatedGeometryLaw`) are baselines with

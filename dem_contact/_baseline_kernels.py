@@ -18,7 +18,7 @@ def hertz(plane_strain_modulus, effective_radius, overlap):
     .. math:: F = \\tfrac{4}{3} E^* \\sqrt{R^*}\\, \\delta^{3/2}, \\qquad
               k = \\frac{dF}{d\\delta} = 2 E^* \\sqrt{R^* \\delta}
 
-    Eq. (B-1) of ``model.md``; Johnson, *Contact Mechanics* (1985), Sec. 4.2.
+    Eq. (B-1) of ``docs/model.md``; Johnson, *Contact Mechanics* (1985), Sec. 4.2.
 
     Parameters
     ----------

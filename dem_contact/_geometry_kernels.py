@@ -1,4 +1,4 @@
-"""Scalar numba kernels of the hydrostatic cell geometry (model.md §3-§5), in scaled variables.
+"""Scalar numba kernels of the hydrostatic cell geometry (docs/model.md §3-§5), in scaled variables.
 
 Private twins of :mod:`dem_contact.hydrostatic` (which states the formulas). Lengths are scaled by
 R_eq (r_bar = r / R_eq), areas by R_eq^2. The porosity phi = 1 - D = 1 - pi/(6 r_bar^3) of the

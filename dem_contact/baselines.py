@@ -1,7 +1,7 @@
 """Classic independent-contact normal laws, as baselines with the interface of the Frenning law.
 
 Each class validates its parameters, evaluates its closed form with numpy (the independent twin of
-the scalar kernel in ``_baseline_kernels``) and carries the engine identity. Notation (model.md §10):
+the scalar kernel in ``_baseline_kernels``) and carries the engine identity. Notation (docs/model.md §10):
 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2, so E* = E/(2(1 - nu^2)) for two particles of one material
 and E/(1 - nu^2) against a rigid wall; R* = R1 R2/(R1 + R2) = R/2 for equal particles, R at a wall.
 """
@@ -64,7 +64,7 @@ class ThorntonNingLaw(ContactLaw):
     Thornton & Ning, Powder Technol. 99 (1998) 154-162; Thornton, J. Appl. Mech. 64 (1997) 383-386.
 
     The plastic branch uses the Hertzian area a^2 = R* delta, so with p_y = 3 sigma_y it carries about
-    a third of Storakers' fully plastic force (model.md §10).
+    a third of Storakers' fully plastic force (docs/model.md §10).
 
     Parameters
     ----------

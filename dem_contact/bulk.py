@@ -1,9 +1,9 @@
 """Volumetric (bulk) response of a particle: three volumetric energies, shared by name with the FEM.
 
 The elastic volume change of a particle enters the contact law through its equivalent radius R_eq,
-V = 4 pi R_eq^3 / 3 and J = V / V0 = (R_eq / R_p0)^3 (Eqs. S-1, S-4 of ``model.md``). The paper's
+V = 4 pi R_eq^3 / 3 and J = V / V0 = (R_eq / R_p0)^3 (Eqs. S-1, S-4 of ``docs/model.md``). The paper's
 (S-4), P = kappa (1 - J), is the ``"quadratic"`` energy below; ``fem_reference`` implements the same
-three names, so the law and the FEM can be run with one and the same bulk response (model.md §7.3).
+three names, so the law and the FEM can be run with one and the same bulk response (docs/model.md §7.3).
 
 ===============  ==================================  ==========================  ===================
 name             U(J) per reference volume           Cauchy pressure p = -U'(J)  Kirchhoff J p(J)
@@ -34,7 +34,7 @@ def volumetric_id(volumetric):
 
 
 def bulk_modulus(E, nu):
-    """Small-strain bulk modulus kappa = E / (3 (1 - 2 nu)) [Pa] (model.md §8.1)."""
+    """Small-strain bulk modulus kappa = E / (3 (1 - 2 nu)) [Pa] (docs/model.md §8.1)."""
     E = checks.positive("E", E)
     nu = checks.in_range("nu", nu, -1.0, 0.5)
     return E / (3.0 * (1.0 - 2.0 * nu))

@@ -1,7 +1,7 @@
 """The simple-cubic cell driven through the engine interface: one particle between six walls.
 
 This is what a DEM engine does for a particle with a per-particle R_eq, reduced to the hydrostatic
-cell of model.md §2: each step, evaluate the six wall forces at the current R_eq, sum the virial
+cell of docs/model.md §2: each step, evaluate the six wall forces at the current R_eq, sum the virial
 S = 6 F r and its slope S' = 6 (dF/dR_eq) r, and update R_eq once. It measures how the update
 (:func:`dem_contact.engine.equivalent_radius_update`) converges to the self-consistent root of
 (M-31), and shows that the fixed-point form (S' = 0) does not near full density (§7.1).

@@ -19,7 +19,7 @@ Engines allocate per-contact history only if ``law.has_history`` and keep per-pa
 if ``law.uses_equivalent_radius``; for those, after each force pass, they call
 :func:`equivalent_radius_update` per particle with ``virial`` = sum over the particle's contacts of
 F_c r_c (r_c from :func:`radical_plane_distance`, or the wall distance) and ``dvirial_dreq`` = the
-sum of (dF_c/dR_eq) r_c from the kernels' ``dforce_dreq`` outputs (Eqs. M-35, M-36 of model.md).
+sum of (dF_c/dR_eq) r_c from the kernels' ``dforce_dreq`` outputs (Eqs. M-35, M-36 of docs/model.md).
 
 Laws that see a contact from both sides (the truncated-geometry and Frenning laws) place the
 contact on the radical plane of the initial radii (M-38) and, for the Frenning laws, average the

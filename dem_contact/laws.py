@@ -96,7 +96,7 @@ class ScaledForceLaw(ContactLaw):
 
     Subclasses set ``radius`` and ``yield_stress`` and implement ``_scaled(rho)`` returning the
     arrays Phi and dPhi/drho. A wall at overlap delta has rho = 1 - delta/R; two equal particles
-    at overlap delta have rho = 1 - delta/(2R) on each side (M-37), hence half the stiffness.
+    at overlap delta have rho = 1 - delta/(2R) on each side (docs/model.md (M-37)), hence half the stiffness.
     """
 
     def _pair(self, overlap):

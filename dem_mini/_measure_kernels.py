@@ -17,7 +17,7 @@ from ._step_kernels import pair_geometry
 
 @numba.njit(**NUMBA_OPTIONS)
 def lens_volume(distance, radius_i, radius_j):
-    """Volume [m^3] of the lens shared by two overlapping spheres (dem.md §4.1).
+    """Volume [m^3] of the lens shared by two overlapping spheres (docs/dem.md §4.1).
 
     .. math:: V = \\frac{\\pi h^2 (d^2 + 2 d (R_1 + R_2) - 3 (R_1 - R_2)^2)}{12 d},
               \\quad h = R_1 + R_2 - d

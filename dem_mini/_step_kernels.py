@@ -3,7 +3,7 @@
 State (SI units): fractional positions ``s`` in [0, 1), fluctuation velocities ``u = dx/dt - L x``
 [m/s] with the diagonal velocity gradient ``L = -diag(rates)`` (``rates`` [1/s], compression
 positive), cell lengths ``lengths`` [m] integrated as ``l <- l exp(-rate dt)``, and, with friction
-only, angular velocities ``omega`` [rad/s]. A step is (dem.md §3.1)
+only, angular velocities ``omega`` [rad/s]. A step is (docs/dem.md §3.1)
 
 1. half kick ``u += dt/2 a``; new lengths; drift ``s += u dt / l`` (the affine remap is implicit in
    fractional coordinates); wrap into [0, 1);
@@ -278,7 +278,7 @@ def contact_forces(law_id, params, table, s, u, omega, radius, req, mass, length
     particle i), rotated into the current tangent plane, incremented by ``k_t v_t dt`` with
     ``k_t = tangential_ratio k`` and capped by Coulomb's ``|F_t| <= friction F_n``. The relative
     velocity ``v = u_j - u_i + L dx - (a_i omega_i + a_j omega_j) x n`` includes the mean field
-    ``L dx`` (dem.md §3.1); the arms a_i, a_j are the distances to the radical plane (M-38).
+    ``L dx`` (docs/dem.md §3.1); the arms a_i, a_j are the distances to the radical plane (docs/model.md (M-38)).
 
     Rows ``blocks[b]:blocks[b+1]`` are block b; each block adds its pairs' contributions (Newton's
     third law: +-) to its own slice of the ``*_parts`` arrays, so blocks run in parallel without
@@ -406,7 +406,7 @@ def advance(n_steps, forces_pending, law_id, params, table, s, u, acc, omega, an
     ``forces_pending`` means the last step drifted but has no forces yet (after a rebuild). The
     neighbour list stays valid while ``2 max|d_i| + max(0, 1 - lambda_min) list_reach <= skin``
     (d_i: fluctuation displacement since the build; lambda_min = min_k l_k / l_k,build: the
-    affine shrinkage that brings listed-out pairs closer; dem.md §3.1). After every force pass the
+    affine shrinkage that brings listed-out pairs closer; docs/dem.md §3.1). After every force pass the
     time step is checked against the Gershgorin bound ``sqrt(2 / max_i(K_i/m_i))``; with
     ``adaptive`` it is set to ``min(dt_max, dt_safety * bound)``, otherwise exceeding the bound
     stops the run.

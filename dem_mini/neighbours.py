@@ -3,7 +3,7 @@
 :func:`neighbour_list` returns a half CSR list of every pair closer than ``R_i + R_j + skin``
 (minimum image), stored once in the row of the smaller index. :func:`bin_order` gives the
 permutation that sorts particles by cell-list bin; applying it at every rebuild keeps neighbours
-close in memory (dem.md §2.1: 1.2-1.5x in the force kernel).
+close in memory (docs/dem.md §2.1: 1.2-1.5x in the force kernel).
 """
 
 import numpy as np

@@ -50,7 +50,7 @@ class Compression(_Stage):
 
     Give exactly one of ``rate`` (isotropic, [1/s]), ``rates`` (per axis, a triaxial path; negative
     entries extend the cell) or ``inertial_number`` (isotropic, with the rate re-evaluated at every
-    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; dem.md §3.2).
+    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; docs/dem.md §3.2).
     The stage ends at ``to_density`` (mass-based relative density; the last chunk is shortened
     to land on it within one step) or ``to_pressure`` [Pa].
 
@@ -119,7 +119,7 @@ class PressureControl(_Stage):
     """Stress-controlled servo to a target pressure (or to three normal stresses).
 
     Per axis ``rate_k = gain (sigma*_k - sigma_kk) / sigma*_k`` capped at ``|rate_k| <= max_rate``
-    (a normalised proportional servo, dem.md §3.3). ``max_rate`` defaults to the rate that keeps
+    (a normalised proportional servo, docs/dem.md §3.3). ``max_rate`` defaults to the rate that keeps
     the inertial number ``inertial_number`` at the target pressure, ``gain`` to
     ``20 max_rate`` (full speed while more than 5 % off target). The stage ends when every
     normal stress is within ``tolerance`` (relative) and the unbalanced-force ratio is below

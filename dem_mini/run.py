@@ -26,7 +26,7 @@ HISTORY_COLUMNS = {
     "dt": ("s", "time step in use"),
     "relative_density": ("-", "mass-based relative density sum V_p0 / V_cell (can exceed 1)"),
     "solid_fraction_pair_lens": ("-", "(sum V_p0 - sum of pair-lens overlap volumes) / V_cell; "
-                                 "exact until triple overlaps appear (dem.md §4.1)"),
+                                 "exact until triple overlaps appear (docs/dem.md §4.1)"),
     "volumetric_strain": ("-", "true volumetric strain -ln(V / V_0), compression positive"),
     "strain_xx": ("-", "true strain -ln(l_x / l_x0), compression positive (also _yy, _zz)"),
     "strain_rate_xx": ("1/s", "cell strain rate -dl_x/dt / l_x, compression positive (also _yy, _zz)"),

@@ -3,7 +3,7 @@
 The reference data of the distribution: a sphere octant meshed with one-point mean-strain
 hexahedra (physical, EAS-derived hourglass stabilisation), compressible neo-Hookean elasticity with
 J2 plasticity (Simo's b̄e return map), integrated by central differences with lumped masses,
-rollers on the symmetry planes and kinematic rigid walls. Design notes: ``shared/design/fem.md``.
+rollers on the symmetry planes and kinematic rigid walls. Documentation: ``docs/fem.md``.
 
 ::
 

@@ -1,6 +1,6 @@
 """numba kernels of the one-point hexahedron: mean-strain force plus physical hourglass force.
 
-Per element (fem.md §1.4–1.6), total Lagrangian with B0, V0 precomputed:
+Per element (docs/fem.md §1.4–1.6), total Lagrangian with B0, V0 precomputed:
 
 - F = 𝟙 + Σ_I u_I ⊗ B0_I, J = det F;
 - τ from the material kernel; f_I = V0 τ F⁻ᵀ B0_I (= V0 P B0_I with P = τ F⁻ᵀ);
@@ -12,7 +12,7 @@ Per element (fem.md §1.4–1.6), total Lagrangian with B0, V0 precomputed:
   the exact gradient of W_hg(q(x)). For γ that part is of second order in the hourglass amplitude;
   for h it is of first order (H_α ≠ 0), and without it the h element gains energy.
 
-The hourglass energy (fem.md §1.5, V = V0, a_k = centre-Jacobian half-lengths, b_k = 1/a_k):
+The hourglass energy (docs/fem.md §1.5, V = V0, a_k = centre-Jacobian half-lengths, b_k = 1/a_k):
 
     W_hg = V/6 Σ_pairs [M_b (u1² + u2²) + 2 M_c u1 u2]
          + μV/6 [(q11 b2 + q22 b1)² + (q11 b3 + q33 b1)² + (q22 b3 + q33 b2)²]

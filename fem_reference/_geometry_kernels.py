@@ -124,7 +124,7 @@ def scaled_jacobians(points, displacement, cells, out):
 def inspect_elements(points, displacement, cells, quality):
     """One pass for the solver: scaled Jacobians into ``quality``; returns min_e V_e/A_max,e [m].
 
-    The length is that of the stable time step (fem.md §3).
+    The length is that of the stable time step (docs/fem.md §3).
     """
     shortest = math.inf
     for e in numba.prange(cells.shape[0]):

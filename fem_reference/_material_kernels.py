@@ -60,7 +60,7 @@ def kirchhoff_update(
     - τ = J U'(J) 𝟙 + μ dev b̄e.
 
     Box 9.1 takes Ī = tr(b̄e_tr)/3, which lets det b̄e drift (≈3 % after a plastic shear of 0.5,
-    fem.md §2). Restoring det b̄e = 1 through the trace, not by scaling all of b̄e, keeps the
+    docs/fem.md §2). Restoring det b̄e = 1 through the trace, not by scaling all of b̄e, keeps the
     returned deviator: ‖s‖ = √(2/3) σy holds exactly (a scaling leaves it ~2e-4 off, step-size
     dependent). Box 9.1's ε̄p += √(2/3) Δγ runs ~2 % below the plastic log strain (its additive
     b̄e update) and does not converge; ε̄p from the dissipated energy makes V0 σy ε̄p the plastic work, as

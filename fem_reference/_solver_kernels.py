@@ -1,6 +1,6 @@
 """Kernels of the explicit solver: central differences, rollers, rigid walls, energies.
 
-One step n (fem.md §3), given u^n, v^(n−½) and the element forces at u^n:
+One step n (docs/fem.md §3), given u^n, v^(n−½) and the element forces at u^n:
 
     v_free = [(1 − c Δt̄/2) v^(n−½) − Δt̄ f_int/m] / (1 + c Δt̄/2),   Δt̄ = ½(Δt^(n−½) + Δt^(n+½))
     roller dof (X_k = 0):   v = 0

@@ -1,7 +1,7 @@
 """One-point mean-strain hexahedra with physical hourglass stabilisation, and the solid they form.
 
 :class:`ElementReference` holds what the total-Lagrangian element needs from the reference
-configuration, computed once (fem.md §1.2–1.6):
+configuration, computed once (docs/fem.md §1.2–1.6):
 
 - B0_I = (1/V0) ∫ ∂N_I/∂X dV, the Flanagan–Belytschko mean gradient (exact by 2×2×2 Gauss), and V0;
 - the stabilisation vectors, either FB's γ_α = ⅛ [h_α − Σ_j (h_α·X_j) B0_j] (``"gamma"``, passes

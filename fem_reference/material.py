@@ -1,6 +1,6 @@
 """The particle material: compressible neo-Hookean elasticity with von Mises plasticity, no hardening.
 
-Free energy per reference volume (fem.md §2): W = U(J) + ½ μ (tr b̄e − 3), with b̄e the isochoric
+Free energy per reference volume (docs/fem.md §2): W = U(J) + ½ μ (tr b̄e − 3), with b̄e the isochoric
 elastic left Cauchy–Green tensor and J = det F (plastic flow is isochoric). Kirchhoff stress
 τ = J U'(J) 𝟙 + μ dev b̄e. Moduli from (E, ν): μ = E / (2(1 + ν)), κ = E / (3(1 − 2ν)).
 
@@ -9,7 +9,7 @@ The volumetric function U(J) is chosen by name, the same names as ``dem_contact`
 ============== ========================== ===================== ===========================
 name           U(J)                       Kirchhoff J·U'(J)     Cauchy pressure p = −U'(J)
 ============== ========================== ===================== ===========================
-quadratic      κ/2 (J − 1)²               κ J (J − 1)           κ (1 − J)  — the paper's (S-4)
+quadratic      κ/2 (J − 1)²               κ J (J − 1)           κ (1 − J)  — docs/model.md (S-4)
 simo_hughes    κ/2 [½ (J² − 1) − ln J]    κ/2 (J² − 1)          κ/2 (1/J − J)
 logarithmic    κ/2 (ln J)²                κ ln J                −κ ln J / J
 ============== ========================== ===================== ===========================
@@ -36,7 +36,7 @@ _VOLUMETRIC_CODES = {
     "simo_hughes": kernels.SIMO_HUGHES,
     "logarithmic": kernels.LOGARITHMIC,
 }
-# Lowest spheroidal (n = 2) mode of an elastic sphere, ω₁ R / c_s ≈ 2.64 (a planning value, fem.md §3).
+# Lowest spheroidal (n = 2) mode of an elastic sphere, ω₁ R / c_s ≈ 2.64 (a planning value, docs/fem.md §3).
 _FUNDAMENTAL_MODE_EIGENVALUE = 2.64
 
 
@@ -137,7 +137,7 @@ class Material:
         return math.inf if self.yield_stress is None else self.yield_stress
 
     def fundamental_period(self, radius):
-        """Planning estimate of a sphere's fundamental period T₁ = 2πR / (2.64 c_s) [s] (fem.md §3)."""
+        """Planning estimate of a sphere's fundamental period T₁ = 2πR / (2.64 c_s) [s] (docs/fem.md §3)."""
         return 2.0 * math.pi * radius / (_FUNDAMENTAL_MODE_EIGENVALUE * self.shear_wave_speed)
 
     def pressure(self, J):

@@ -1,4 +1,4 @@
-"""Hexahedral meshes: a generic container and the sphere-octant generator (fem.md §4).
+"""Hexahedral meshes: a generic container and the sphere-octant generator (docs/fem.md §4).
 
 Arrays follow the meshio/pyvista layout: ``points (n_nodes, 3)`` float64 and ``cells (n_elements, 8)``
 int64 in VTK hexahedron order, which is also the Flanagan–Belytschko order used by the element::
@@ -177,7 +177,7 @@ def octant_mesh(radius=0.5e-3, n=12, m=8, inner_fraction=0.45, bulge=0.6):
     bulged by the degree-0 homogeneous factor g(p) = (1 − w) + w √3 |p|∞ / |p|₂ (w = ``bulge``), so
     that each |p|∞ = const shell is a scaled copy of the bulged outer face. Each node S of the
     inner block's outer faces is joined to R·S/|S| on the sphere by a straight line with ``m``
-    equal divisions (fem.md §4).
+    equal divisions (docs/fem.md §4).
 
     Parameters
     ----------

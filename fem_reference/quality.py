@@ -3,7 +3,7 @@
 A run that ends without a :class:`densecontact.DivergenceError` can still be a poor reference: too
 coarse a mesh makes the force step as nodes enter contact, too fast a loading leaves kinetic
 energy, a weak stabilisation lets hourglass energy grow. :func:`quality_warnings` checks a history
-for each of these against ``LIMITS`` (the acceptance limits of fem.md §6); a scene writes the result into
+for each of these against ``LIMITS`` (the acceptance limits of docs/fem.md §6); a scene writes the result into
 ``outcome.json`` (``"warnings"``) and warns (:class:`QualityWarning`) when the list is not empty.
 """
 

@@ -59,7 +59,7 @@ COLUMN_DOCS = (
      ("time_step", "s", "step size in use")]
     + _per_axis("wall_position", "m", "position w of the wall normal to {axis} (distance r from the centre)")
     + _per_axis("relative_position", "-", "ρ = w/R_p0, R_p0 the initial particle radius")
-    + _per_axis("scaled_position", "-", "r̄ = w/R_eq (model.md §2)")
+    + _per_axis("scaled_position", "-", "r̄ = w/R_eq (docs/model.md §2)")
     + _per_axis("force", "N", "compressive force on one full-particle face {axis} (4 × octant wall force)")
     + _per_axis("reaction", "N", "symmetry-plane reaction normal to {axis} × 4 (equals force_{axis} in equilibrium)")
     + _per_axis("area", "m²", "contact area of one full face {axis}, interpolated boundary (× 4; fem_reference.surface)")

@@ -4,13 +4,13 @@
 rollers on the symmetry planes x = 0, y = 0, z = 0 (every node whose coordinate there is exactly
 zero) and drives the rigid frictionless walls x = w_x(t), y = w_y(t), z = w_z(t) along a
 :class:`~fem_reference.walls.WallSchedule` by a kinematic node-to-plane constraint with automatic
-release (fem.md §3). :meth:`Simulation.run` integrates to the end of the schedule and returns a
+release (docs/fem.md §3). :meth:`Simulation.run` integrates to the end of the schedule and returns a
 :class:`RunResult`; :meth:`Simulation.advance` runs a given number of steps, so a caller can write
 histories and checkpoints between chunks (:meth:`Simulation.save`, :meth:`Simulation.load`).
 
 Time step: Δt = safety · min_e(V_e / A_max,e) / c_d, recomputed from the geometry at the end of
 every chunk. The critical step of the octant mesh is 1.27–1.37 L_e/c_d for n = 3…6 by power
-iteration (validation/studies/study_fem_mesh.py), 1.21 at n = 12 (fem.md §3), so safety ≤ 1 is stable.
+iteration (validation/studies/study_fem_mesh.py), 1.21 at n = 12 (docs/fem.md §3), so safety ≤ 1 is stable.
 Damping: mass-proportional, c = 2 ξ ω₁, with ξ from the schedule and ω₁ = 2π/T₁ the planning
 estimate of the fundamental frequency (:meth:`Material.fundamental_period`).
 

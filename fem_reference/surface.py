@@ -1,4 +1,4 @@
-"""Contact areas on the rigid walls, from the deformed outer surface of the octant (fem.md §3).
+"""Contact areas on the rigid walls, from the deformed outer surface of the octant (docs/fem.md §3).
 
 The outer surface is the set of element faces whose four nodes lie on the sphere |X| = R in the
 reference configuration. For wall k (the plane x_k = w_k) a node is in contact when the solver's
@@ -6,14 +6,14 @@ kinematic constraint held it in the last step (``Simulation.contact[:, k]``). Tw
 in the current configuration, projected onto the wall plane:
 
 - **nodal tributary area** A_trib = Σ_f A_f n_c,f / 4: each outer face f contributes a quarter of
-  its projected area A_f per contact node (fem.md §3, item 1; equal to the face-fraction form);
+  its projected area A_f per contact node (docs/fem.md §3, item 1; equal to the face-fraction form);
 - **interpolated boundary** A_int: the contact region of a face whose nodes are partly in contact
   is the polygon through its contact nodes and one point on each mixed edge (contact node C, free
   node F). The point lies at the distance d = g_F / tan θ_F from F toward C (clipped to the edge),
   with g_F = w_k − x_F,k the gap of F and θ_F the angle between the wall and the free surface at F
   (mean normal of F's faces that have no contact node): the free surface continued straight from F
   meets the wall there. Where F has no such face the point is the edge midpoint. This places the
-  contact boundary to within a fraction of an element (fem.md §3, item 3).
+  contact boundary to within a fraction of an element (docs/fem.md §3, item 3).
 
 On a discrete truncated sphere (nodes beyond the plane moved onto it) the two bracket the exact
 quarter disc: at n = 24 the interpolated area is 0.6–1.9 % high (the free surface steepens away

@@ -3,7 +3,7 @@
 A :class:`WallSchedule` is a chain of segments. Each segment moves every wall from its position at
 the start of the segment to its own end position over the segment's duration, either at a
 constant rate (``profile="linear"``) or along the smooth S-ramp w(s) = w0 + Δw [s − sin(2πs)/(2π)],
-s = (t − t0)/duration, which starts and stops at zero velocity (``profile="smooth"``, fem.md §3),
+s = (t − t0)/duration, which starts and stops at zero velocity (``profile="smooth"``, docs/fem.md §3),
 or the ramp-up w(s) = w0 + Δw [s − sin(πs)/π], which starts at rest and ends at twice the mean
 rate, 2Δw/duration, to join a constant-rate segment without a jump in velocity (``profile="ramp"``).
 A hold is a segment with Δw = 0. Each segment carries a mass-proportional damping ratio ξ

@@ -1,7 +1,7 @@
 """fem_reference and dem_contact share the volumetric function by name: same pressure p(J).
 
 The FEM's material kernel under a homogeneous hydrostatic deformation F = J^(1/3) I (no deviatoric
-stress, so no yield) must give the Cauchy pressure that dem_contact's bulk branch (M-33) and
+stress, so no yield) must give the Cauchy pressure that dem_contact's bulk branch (docs/model.md (M-33)) and
 equivalent-radius solve (S-4) use for the same name.
 """
 

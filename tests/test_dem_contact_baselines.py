@@ -90,7 +90,7 @@ def test_storakers_coefficient_and_truncated_geometry_area():
     )
 
 
-# model.md §10: F / (sigma_y R^2) at a wall, R = R_p0, TN and Hertz with nu = 0.3, E/sigma_y = 100;
+# docs/model.md §10: F / (sigma_y R^2) at a wall, R = R_p0, TN and Hertz with nu = 0.3, E/sigma_y = 100;
 # "Frenning-A" is the rigid volume-conserving Model A (R_eq = R_p0), i.e. alpha A_bar(rho).
 COMPARISON = [
     (0.99, 0.191, 0.270, 0.188, 0.089),

@@ -51,7 +51,7 @@ def test_numba_kernels_equal_numpy_twins(name):
 
 
 def test_values_quoted_in_the_model_note():
-    """model.md §7.3: at J = 0.95 the three pressures are 0.0500, 0.0540 and 0.0513 kappa."""
+    """docs/model.md §7.3: at J = 0.95 the three pressures are 0.0500, 0.0540 and 0.0513 kappa."""
     values = [bulk.cauchy_pressure(0.95, 1.0, name) for name in ("quadratic", "logarithmic", "simo_hughes")]
     np.testing.assert_allclose(values, [0.0500, 0.0540, 0.0513], atol=5e-5)
     assert bulk.bulk_modulus(10e9, 0.3) == pytest.approx(8.333e9, rel=1e-4)

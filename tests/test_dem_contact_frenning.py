@@ -29,7 +29,7 @@ def options_law(options):
     return law(**dict(options))
 
 
-# model.md §8.2: wall force per face [N], Model A+G (alpha = 3, beta = 1)
+# docs/model.md §8.2: wall force per face [N], Model A+G (alpha = 3, beta = 1)
 RHO = [0.95, 0.90, 0.85, 0.82, 0.81, 0.805, 0.80, 0.795, 0.79, 0.78, 0.77]
 FORCE_TABLE = {
     (0.30, 100e6): [24.05, 52.25, 90.06, 126.5, 146.8, 159.5, 184.6, 232.2, 306.5, 475.0, 632.9],

@@ -1,4 +1,4 @@
-"""Hydrostatic cell geometry and master curve (model.md §3-§6) against closed forms.
+"""Hydrostatic cell geometry and master curve (docs/model.md §3-§6) against closed forms.
 
 The numba kernels are checked against the numpy closed forms of :mod:`dem_contact.hydrostatic`,
 which use the trigonometric root (M-8) where the kernels take a Halley step on (M-7).
@@ -141,7 +141,7 @@ def test_small_strain_area_is_two_pi_strain():
     assert (hydrostatic.truncated_radius(1 - strain) - 1) / (1.5 * strain**2) == pytest.approx(1.0, abs=1e-2)
 
 
-# model.md §6.3: r_bar, R_bar (stage 1) or s_bar (stage 2), A_bar, D, psi, F_bar/sigma_y for
+# docs/model.md §6.3: r_bar, R_bar (stage 1) or s_bar (stage 2), A_bar, D, psi, F_bar/sigma_y for
 # Model A and A+G, p/sigma_y (A+G), P/sigma_y. Each entry is compared within one unit of its last
 # printed digit; three entries of the note are one unit off (see test below).
 MASTER_TABLE = [

@@ -40,7 +40,7 @@ def test_update_is_clamped_to_the_physical_range():
 
 
 def test_fixed_point_iteration_cycles_near_full_density_but_the_linearised_update_converges():
-    """model.md §7.1: nu = 0.3, sigma_y = 200 MPa, rho = 0.79; the bracketed root is r_bar = 0.809493."""
+    """docs/model.md §7.1: nu = 0.3, sigma_y = 200 MPa, rho = 0.79; the bracketed root is r_bar = 0.809493."""
     law = _particle_law()
     wall = np.full(80, 0.79 * RADIUS)
     cycle = simple_cubic_updates(law, wall, RADIUS, False)

@@ -88,7 +88,7 @@ def test_simple_cubic_lattice_gives_every_law_its_single_contact_force(name):
 
 @pytest.mark.parametrize("spacing_ratio", [1.9, 1.7, 1.63])
 def test_frenning_particle_variant_converges_to_the_single_particle_law(spacing_ratio):
-    """Per-particle R_eq updated by the engine from each particle's contact virial (M-35, M-36):
+    """Per-particle R_eq updated by the engine from each particle's contact virial (docs/model.md (M-35), (M-36)):
     on a simple-cubic lattice (up to D = 0.97) it reaches the law's hydrostatic R_eq at the plane
     distance within a few steps, and every contact then carries exactly the single-particle force.
     (A compressed simple-cubic lattice of frictionless spheres is unstable; round-off perturbations

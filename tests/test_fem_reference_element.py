@@ -60,7 +60,7 @@ def test_kernel_matches_numpy_twin_along_a_plastic_path(stabilisation, material)
 
 @pytest.mark.parametrize("nu", [0.3, 0.49])
 def test_kernel_tangent_equals_eas18_on_a_rotated_box(nu):
-    """fem.md §6 test 2e on the kernel: K0 + K_hg of a 1 × 0.7 × 0.4 box is the EAS-18 stiffness."""
+    """docs/fem.md §6 test 2e on the kernel: K0 + K_hg of a 1 × 0.7 × 0.4 box is the EAS-18 stiffness."""
     material = Material(E=10e9, nu=nu)
     half = 1e-4 * np.array([0.5, 0.35, 0.2])
     rotation = transform.Rotation.from_rotvec([0.4, 0.2, -0.7]).as_matrix()
@@ -113,7 +113,7 @@ def test_rigid_rotation_of_a_prestressed_element_rotates_the_stress_and_keeps_no
 
 
 def test_hourglass_mode_energy_is_orthogonal_to_rigid_and_linear_fields():
-    """Nodal pattern u = c h_α ê_k: energy = W_hg(q), force ⟂ rigid and linear modes (fem.md 2e)."""
+    """Nodal pattern u = c h_α ê_k: energy = W_hg(q), force ⟂ rigid and linear modes (docs/fem.md §6 test 2e)."""
     half = 1e-4 * np.array([0.5, 0.35, 0.2])
     X = twins.NODES * half
     solid = single(X, ELASTIC)
@@ -131,14 +131,14 @@ def test_hourglass_mode_energy_is_orthogonal_to_rigid_and_linear_fields():
 
 
 def test_patch_test_gamma_is_exact_and_h_deviates_on_distorted_elements():
-    """fem.md §6 test 1a: a linear field is reproduced to round-off with γ, not with h."""
+    """docs/fem.md §6 test 1a: a linear field is reproduced to round-off with γ, not with h."""
     errors = {s: patch_test_error(ELASTIC, s, perturbation=0.2, seed=8) for s in ("gamma", "h")}
     assert errors["gamma"] < 1e-10
     assert 1e-5 < errors["h"] < 0.1  # O(|h·X|): present, measured (see validation/studies/study_fem_element.py)
 
 
 def test_homogeneous_deformation_gives_equal_stress_and_no_hourglass_energy_on_the_octant():
-    """fem.md §6 test 1b on the real mesh: every element holds the same energy density."""
+    """docs/fem.md §6 test 1b on the real mesh: every element holds the same energy density."""
     from fem_reference import octant_mesh
 
     mesh = octant_mesh(n=3, m=2)

@@ -77,7 +77,7 @@ def test_uniaxial_elastic_stress_equals_the_neo_hookean_closed_form(volumetric):
 
 
 def test_uniaxial_plastic_compression_flows_at_sigma_y_for_any_step_size():
-    """fem.md §6 test 2b: Kirchhoff axial stress = −σy exactly, Cauchy = −σy/J, at any step size;
+    """docs/fem.md §6 test 2b: Kirchhoff axial stress = −σy exactly, Cauchy = −σy/J, at any step size;
     ε̄p converges at first order to the plastic log strain (Box 9.1's √(2/3)Δγ stays 2 % off)."""
     material = Material(E=10e9, nu=0.3, yield_stress=SIGMA_Y)
     errors = []
@@ -120,7 +120,7 @@ def test_simple_shear_elastic_equals_closed_form():
 
 
 def test_simple_shear_plastic_stays_on_the_yield_surface_with_unit_det_be():
-    """fem.md §6 test 2c: plateau σy/√3, |det b̄e − 1| < 1e-12, step-size independent."""
+    """docs/fem.md §6 test 2c: plateau σy/√3, |det b̄e − 1| < 1e-12, step-size independent."""
     material = Material(E=10e9, nu=0.3, yield_stress=SIGMA_Y)
     finals = []
     for steps in (50, 500):
@@ -152,7 +152,7 @@ def test_moduli_and_wave_speeds():
     material = Material(E=10e9, nu=0.3)
     assert material.shear_modulus == pytest.approx(3.846e9, rel=1e-3)
     assert material.bulk_modulus == pytest.approx(8.333e9, rel=1e-3)
-    assert material.dilatational_wave_speed == pytest.approx(3669, rel=1e-3)  # fem.md §2 table
+    assert material.dilatational_wave_speed == pytest.approx(3669, rel=1e-3)  # docs/fem.md §2 table
     assert material.shear_wave_speed == pytest.approx(1961, rel=1e-3)
 
 

@@ -28,7 +28,7 @@ def test_counts_symmetry_planes_and_sphere(n, m):
 
 
 def test_volume_error_converges_as_h_squared():
-    """fem.md §4: the faceted sphere loses O(h²) of its volume; the fitted rate is 2."""
+    """docs/fem.md §4: the faceted sphere loses O(h²) of its volume; the fitted rate is 2."""
     ns = np.array([4, 8, 16])
     errors = [-octant_mesh(radius=R, n=n, m=2 * n // 3).volume_error() for n in ns]
     rate = -np.polyfit(np.log(ns), np.log(errors), 1)[0]
@@ -39,7 +39,7 @@ def test_volume_error_converges_as_h_squared():
 def test_paper_mesh_size_and_quality():
     mesh = octant_mesh(radius=R, n=24, m=16)
     assert mesh.n_elements == 41_472
-    assert mesh.scaled_jacobians().min() == pytest.approx(0.626, abs=0.002)  # fem.md §4 table
+    assert mesh.scaled_jacobians().min() == pytest.approx(0.626, abs=0.002)  # docs/fem.md §4 table
     assert mesh.volume_error() == pytest.approx(-5.3e-4, rel=0.02)
 
 

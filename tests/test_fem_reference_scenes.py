@@ -77,7 +77,7 @@ def test_hydrostatic_history_holds_full_particle_values(tmp_path):
     octant = sim.run(output_every=10_000).final
     assert h["force_x"][-1] == pytest.approx(4 * octant.wall_force[0], rel=2e-2)
     assert h["external_work"][-1] == pytest.approx(8 * octant.external_work, rel=2e-2)
-    # (S-1), (S-3) and the volume normalisation
+    # docs/model.md (S-1), (S-3) and the volume normalisation
     assert np.allclose(h["equivalent_radius"], (3 * h["volume"] / (4 * math.pi)) ** (1 / 3), rtol=1e-13)
     assert np.allclose(h["pressure"][1:], 2 * h["wall_position_x"][1:] * h["force_x"][1:] / h["volume"][1:], rtol=1e-12)
     assert np.allclose(h["scaled_position_x"], h["wall_position_x"] / h["equivalent_radius"])

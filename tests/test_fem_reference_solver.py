@@ -28,7 +28,7 @@ def free_vibration(material, mesh, amplitude=1e-4, stabilisation="gamma"):
 
 @pytest.mark.parametrize("stabilisation", ["gamma", "h"])
 def test_undamped_elastic_vibration_conserves_energy(stabilisation):
-    """fem.md §6 test 2f: ½ m v^(n−½)·v^(n+½) + W_el + W_hg stays constant over 10⁴ steps."""
+    """docs/fem.md §6 test 2f: ½ m v^(n−½)·v^(n+½) + W_el + W_hg stays constant over 10⁴ steps."""
     mesh = octant_mesh(radius=R, n=3, m=2)
     sim = free_vibration(ELASTIC, mesh, stabilisation=stabilisation)
     E0 = sim.initial_kinetic_energy
@@ -46,7 +46,7 @@ def test_undamped_elastic_vibration_conserves_energy(stabilisation):
 
 
 def test_elastic_sphere_between_two_plates_matches_hertz():
-    """fem.md §6 test 6 at δ = 0.02 R on n = 12: within 6 % (validation/studies/study_fem_hertz.py: the mesh
+    """docs/fem.md §6 test 6 at δ = 0.02 R on n = 12: within 6 % (validation/studies/study_fem_hertz.py: the mesh
     study gives FE/Hertz = 0.96–1.04 for n = 8…24 at this δ; node-based contact with 4–6 nodes
     across the contact radius and Hertz's half-space idealisation each carry a few per cent)."""
     mesh = octant_mesh(radius=R, n=12, m=8)

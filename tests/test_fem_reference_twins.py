@@ -1,6 +1,6 @@
 """Slow, independent numpy twins of the fem_reference kernels, and tests of the twins themselves.
 
-The twins follow the textbook formulas (fem.md §1–2) by a different route from the kernels:
+The twins follow the textbook formulas (docs/fem.md §1–2) by a different route from the kernels:
 
 - the material stores (F_n, b̄e_n) and forms b̄e_tr = f̄ b̄e_n f̄ᵀ as in Simo & Hughes Box 9.1
   (the kernel stores C̄p⁻¹ instead);
@@ -111,7 +111,7 @@ def mean_gradient(X):
 
 
 def hourglass_energy(q, volume, half_lengths, mu, nu):
-    """W_hg(q) of fem.md §1.5, q (4, 3) in the element frame."""
+    """W_hg(q) of docs/fem.md §1.5, q (4, 3) in the element frame."""
     b = 1.0 / np.asarray(half_lengths)
     Mb, Mc, M4 = 2 * mu / (1 - nu), 2 * mu * nu / (1 - nu), 4 * mu / 3
     pairs = [(q[2, 1] * b[1], q[1, 2] * b[2]), (q[2, 0] * b[0], q[0, 2] * b[2]), (q[1, 0] * b[0], q[0, 1] * b[1])]
@@ -173,7 +173,7 @@ def element_force(X, u, material, state, stabilisation="gamma"):
 
 
 def element_hourglass_energy(X, u, material, stabilisation="gamma"):
-    """W_hg(q) with q_α = Σ_I γ_αI E0ᵀ(Rᵀ x_I − X_I) and R = polar(F) (fem.md §1.6)."""
+    """W_hg(q) with q_α = Σ_I γ_αI E0ᵀ(Rᵀ x_I − X_I) and R = polar(F) (docs/fem.md §1.6)."""
     B, V = mean_gradient(X)
     R, _ = scipy.linalg.polar(np.eye(3) + u.T @ B)
     a, E0 = element_frame(X)
@@ -208,7 +208,7 @@ def strain_matrix(dN):
 
 
 def enhanced_modes(p):
-    """The 18 enhanced strain modes (6, 18) at parent point p (fem.md §1.5)."""
+    """The 18 enhanced strain modes (6, 18) at parent point p (docs/fem.md §1.5)."""
     x, y, z = p
     modes = [
         (0, x), (1, y), (2, z), (3, x), (3, y), (4, y), (4, z), (5, x), (5, z),  # Simo–Rifai 9
@@ -264,7 +264,7 @@ def test_twin_energy_gradient_is_the_kirchhoff_stress():
 
 
 def test_twin_one_point_plus_hourglass_equals_eas18_on_a_box():
-    """fem.md §6 test 2e with the twins: K0 + Γᵀ K_q Γ = EAS-18 for a 1 × 0.7 × 0.4 box."""
+    """docs/fem.md §6 test 2e with the twins: K0 + Γᵀ K_q Γ = EAS-18 for a 1 × 0.7 × 0.4 box."""
     lam, mu = 5.77, 3.85
     nu = lam / (2 * (lam + mu))
     half = np.array([0.5, 0.35, 0.2])

@@ -1,4 +1,4 @@
-"""The prototype pressure law (P-1) and the generic hydrostatic solve of validation.pressure_model."""
+"""The prototype pressure law docs/model.md (P-1) and the generic hydrostatic solve of validation.pressure_model."""
 
 import numpy as np
 import pytest

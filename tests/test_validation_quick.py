@@ -74,7 +74,7 @@ def test_model_a_g_stays_within_its_accepted_bounds(comparison, case):
 
 
 def test_calibrated_frenning_pressure_is_below_the_textbook_hardness(comparison):
-    """model.md §6.1 EVIDENCE: constant α = 3 overpredicts; the FEM supports α ≈ 2 (p/σy plateau)."""
+    """docs/model.md §6.1 EVIDENCE: constant α = 3 overpredicts; the FEM supports α ≈ 2 (p/σy plateau)."""
     _, calibrations, _ = comparison
     alpha = calibrations["Model A+G"].parameters["alpha"]
     assert 1.7 < alpha < 2.3

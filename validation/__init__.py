@@ -3,7 +3,7 @@
 ``python -m validation`` (or :func:`run_validation`) runs every stage and writes
 ``validation/REPORT.md``; the stages are importable on their own (:mod:`.hydrostatic_comparison`,
 :mod:`.triaxial_comparison`, :mod:`.error_vs_cost`, :mod:`.stability_matrix`, :mod:`.snapshots`).
-:class:`ProposedLaw` is the prototype state-dependent pressure law (P-1) of
+:class:`ProposedLaw` is the prototype state-dependent pressure law docs/model.md (P-1) of
 :mod:`.pressure_model`. Beside the library, :mod:`validation.studies` holds the studies that made
 and checked the FEM dataset and :mod:`validation.benchmarks` the speed measurements; both are
 scripts (``python -m validation.studies.<name>``) that import the library, never the reverse.

@@ -1,7 +1,7 @@
 """The validation cases: the paper's eight hydrostatic cases and the training/held-out split.
 
-E = 10 GPa and R_p0 = 0.5 mm throughout (model.md §8.1); ν ∈ {0.3, 0.4, 0.45, 0.49} × σy ∈
-{100, 200} MPa. The split keeps both members of each κ/σy pair of model.md §8.2 on the same side
+E = 10 GPa and R_p0 = 0.5 mm throughout (docs/model.md §8.1); ν ∈ {0.3, 0.4, 0.45, 0.49} × σy ∈
+{100, 200} MPa. The split keeps both members of each κ/σy pair of docs/model.md §8.2 on the same side
 ((0.3, 100) ≡ (0.4, 200) held out, (0.4, 100) ≡ (0.45, 200) for training), so that the held-out
 errors are not those of a training curve in disguise, and each side spans all four ν and both σy.
 """
@@ -53,7 +53,7 @@ class Case:
 
     @property
     def bulk_ratio(self):
-        """κ/σy, the one number that sets F/(σy R_p0²)(ρ) in the model (model.md §8.2)."""
+        """κ/σy, the one number that sets F/(σy R_p0²)(ρ) in the model (docs/model.md §8.2)."""
         return self.bulk_modulus / self.yield_stress
 
     @property

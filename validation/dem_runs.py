@@ -3,7 +3,7 @@
 The packing is a loose random periodic packing of spheres of mean radius R_p0 = 0.5 mm (the FEM
 particle) with 10 % uniform polydispersity at D = 0.6; the law is :class:`dem_contact.FrenningLaw`
 of the ν = 0.3, σy = 100 MPa case with its per-particle R_eq (``variant="particle"``), so that a
-compressed packing can be coloured by each particle's pressure p = κ(1 − (R_eq/R_p0)³) (S-4).
+compressed packing can be coloured by each particle's pressure p = κ(1 − (R_eq/R_p0)³) (docs/model.md (S-4)).
 Runs go into directories of their own and are resumed if interrupted (``dem_mini.run``).
 """
 

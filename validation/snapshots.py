@@ -5,7 +5,7 @@
   plastic strain ε̄p (the ``.vtu`` frames of :mod:`fem_reference.fields`), with the three rigid
   walls drawn as translucent squares;
 - ``packing_pressure.png``: the last frame of a DEM compaction, spheres coloured by the particle
-  pressure p = κ(1 − (R_eq/R_p0)³) [MPa] from each particle's equivalent radius (S-4).
+  pressure p = κ(1 − (R_eq/R_p0)³) [MPa] from each particle's equivalent radius (docs/model.md (S-4)).
 
 pyvista is imported here only, inside the functions. Rendering is off-screen through EGL
 (``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``, set unless already set); no X server needed.

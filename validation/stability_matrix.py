@@ -24,7 +24,7 @@ Silently-wrong checks, per system:
   |P/[κ(1 − V/V_p0)] − 1| < 2 %; for a time-step factor, the final force within 1 % of the run at
   half the estimated critical step.
 - **law** (on ρ = w/R_p0 ∈ [0.5, 1], through D = 0.999 and past full density): force finite,
-  non-negative and non-increasing in ρ; (S-5) solved, |P_contact/P_bulk − 1| < 10⁻⁶ off the bulk
+  non-negative and non-increasing in ρ; docs/model.md (S-5) solved, |P_contact/P_bulk − 1| < 10⁻⁶ off the bulk
   branch, with P_contact = 3r̄F̄/(2π) = 2wF/V and P_bulk = κ(1 − J); on the bulk branch
   F = 4w²κ(1 − 8w³/V_p0) to 10⁻³ (down to J = 1/2, below which the law continues linearly by
   design); the tabulated law within its stated bound.
@@ -33,7 +33,7 @@ Silently-wrong checks, per system:
   for a random packing, P(D) within 3 % of the run at the smallest time-step factor (10 % at
   N = 200, :data:`RANDOM_PACKING_TOLERANCE`).
 
-The FEM time-step factors are fractions of the critical step, estimated as 1.2 L_e/c_d (fem.md §0:
+The FEM time-step factors are fractions of the critical step, estimated as 1.2 L_e/c_d (docs/fem.md §0:
 measured by power iteration), so a factor f is ``time_step_safety`` = 1.2 f; the constructor
 accepts safety <= 1, larger factors are also forced past that check to see whether the run itself
 notices. The DEM factors are fractions of the adaptive Gershgorin bound √(2m/Σk).
@@ -54,7 +54,7 @@ from .cases import HYDROSTATIC_CASES, RADIUS, Case
 from .hydrostatic_comparison import write_csv
 
 CRITICAL_SAFETY = 1.2
-"""Critical FEM step over L_e/c_d (fem.md §0)."""
+"""Critical FEM step over L_e/c_d (docs/fem.md §0)."""
 FILLED = 0.999
 """D above which the FEM cell counts as filled (a coarse faceted octant keeps corner pores of ~1e-4)."""
 RANDOM_PACKING_TOLERANCE = {200: 0.10}

@@ -7,7 +7,7 @@ are compared with two ways a DEM engine would use the calibrated law:
   hydrostatic cell at its own plane distance, F_k = F_law(w_k);
 - **particle** (``variant="particle"``, Option L with one R_eq per particle): each face carries
   R_eq² σy f(w_k/R_eq) with the particle's R_eq solved from its virial,
-  4π R_p0³ J p(J) = Σ_faces F_k w_k, J = (R_eq/R_p0)³ (M-35, M-36), by bisection (the left side
+  4π R_p0³ J p(J) = Σ_faces F_k w_k, J = (R_eq/R_p0)³ (docs/model.md (M-35), (M-36)), by bisection (the left side
   grows and the right side falls as R_eq decreases).
 
 Both see only each contact's own distance: a wall that has not reached the particle's initial

@@ -11,7 +11,7 @@ from .. import engine
 @numba.njit(**NUMBA_OPTIONS)
 def engine_pairs(law_id, params, table, distance, radius_i, radius_j, req_i, req_j):
     """Per pair: the force of ``engine.pair_force`` and both particles' R_eq after the update that
-    follows a force pass with this one contact (virial F r on the radical plane, M-35, M-38)."""
+    follows a force pass with this one contact (virial F r on the radical plane, docs/model.md (M-35), (M-38))."""
     n = distance.size
     force, new_i, new_j = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n):

@@ -34,7 +34,7 @@ class PairSweep:
 def sweep_pairs(n, radius, lowest_plane_ratio, seed):
     """Radii and distances of ``n`` test pairs: half with two equal radii ``radius``, half with
     radii uniform in [0.6, 1.4] ``radius``; the smaller particle's contact-plane distance over its
-    radius (M-38) is uniform in [``lowest_plane_ratio``, 1). Returns (radius_i, radius_j, distance)."""
+    radius (docs/model.md (M-38)) is uniform in [``lowest_plane_ratio``, 1). Returns (radius_i, radius_j, distance)."""
     rng = np.random.default_rng(seed)
     equal = np.arange(n) % 2 == 0
     radius_i = np.where(equal, radius, radius * rng.uniform(0.6, 1.4, n))

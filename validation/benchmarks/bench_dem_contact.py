@@ -17,7 +17,7 @@ Prints, from one run on this machine:
    plus the two stage-1 areas, plus the rest of both sides inlined into an FMA-contracted loop (so
    that the difference to ``engine.pair_force`` is the out-of-line call);
 3. accuracy figures: the tabulated law against its stated bound, the bulk-switch effect, the
-   model.md §8.2 force table, and the largest stiffness of each variant.
+   docs/model.md §8.2 force table, and the largest stiffness of each variant.
 
 Contacts: monodisperse pairs (R = 0.5 mm, E = 10 GPa, nu = 0.3, sigma_y = 100 MPa), 15 % of them
 not touching (a neighbour list with a skin), the others at plane distances rho = r / R drawn as
@@ -255,7 +255,7 @@ def note_table():
         for (nu, s), v in note.items()
     )
     print(
-        f"   model.md §8.2 wall forces (3 of 8 rows; all 8 in the tests): max rel. deviation {deviation:.1e}"
+        f"   docs/model.md §8.2 wall forces (3 of 8 rows; all 8 in the tests): max rel. deviation {deviation:.1e}"
     )
 
 

@@ -13,7 +13,7 @@
    roughness 4–7 %. "Smooth" is drop < 1 % and roughness < 2 %.
 2. Past full density (bulk branch): ν = 0.3, σy = 100 MPa to ρ = 0.74. Once the cell is filled
    (D = V_h/w³ → 1) the pressure must follow the bulk law of the volumetric function,
-   P ≈ κ(1 − V/V_p0) (S-4) for ``quadratic``; printed: D at the end and P/[κ(1 − V/V_p0)].
+   P ≈ κ(1 − V/V_p0) (docs/model.md (S-4)) for ``quadratic``; printed: D at the end and P/[κ(1 − V/V_p0)].
 3. A time step above the stable one: the constructor refuses safety > 1, and a step forced to
    2× the estimate (past the check) is caught as a DivergenceError with its step and time.
 

@@ -577,7 +577,7 @@ def _utc(seconds):
 
 
 def rigid_plastic_summary(runs, yield_stress=10e6):
-    """Mean contact pressure p = F/A over σy of the E/σy = 1000 runs (fem.md §6 item 7)."""
+    """Mean contact pressure p = F/A over σy of the E/σy = 1000 runs (docs/fem.md §6 item 7)."""
     out = []
     plates = Path(runs) / f"{PLATES}_n24"
     if finished(plates):

@@ -56,7 +56,7 @@ def relaxed_interior(solid, interior, F):
 
 
 def patch_test_error(material, stabilisation, perturbation, seed, n=3):
-    """fem.md §6 test 1a: max interior-node error / max displacement of a relaxed linear field.
+    """docs/fem.md §6 test 1a: max interior-node error / max displacement of a relaxed linear field.
 
     Boundary nodes of an n³ block with randomly moved interior nodes get x = F X; the interior is
     relaxed to equilibrium (Newton); a patch-test-passing element returns x = F X exactly.

@@ -36,7 +36,7 @@ def quality_table():
 
 
 def non_parallelepiped_measure(mesh):
-    """max_α |h_α · X| / (8 min_k a_k): how far the h-variant is from the patch test (fem.md §1.7)."""
+    """max_α |h_α · X| / (8 min_k a_k): how far the h-variant is from the patch test (docs/fem.md §1.7)."""
     from fem_reference.element import HOURGLASS_VECTORS, ElementReference
 
     reference = ElementReference(mesh.points, mesh.cells, "gamma")
