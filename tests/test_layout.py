@@ -94,8 +94,10 @@ OS temporary directory asked for at run time (``tempfile``) and ``#!/usr/bin/env
 
 
 def tracked_text_files():
+    """(name, text) of every file git tracks or would track (not ignored), binaries skipped."""
     try:
-        listed = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z"], capture_output=True, check=True).stdout
+        listed = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+                                capture_output=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         pytest.skip("not a git checkout: the tracked files are unknown")
     for name in listed.decode().split("\0"):
