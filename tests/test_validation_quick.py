@@ -17,9 +17,8 @@ import pytest
 from validation.calibration import calibrate
 from validation.candidates import DEFAULT_LAW, candidate
 from validation.cases import HELD_OUT, HYDROSTATIC_CASES, TRAINING
-from validation.fem_data import DATA_DIR, convergence
+from validation.fem_data import DATA_DIR, RATE_LEVEL, RATE_PERIODS, convergence
 from validation.hydrostatic_comparison import error_rows, fem_uncertainty, hydrostatic_curves
-from validation.study_fem_dataset import RATE_LEVEL, RATE_PERIODS
 
 DEFAULT_ACCEPTED = (0.05, 0.10)
 """Held-out (median, maximum) error bounds of the default law (P-1): the accuracy goal."""
@@ -75,7 +74,7 @@ def test_model_a_g_stays_within_its_accepted_bounds(comparison, case):
 
 
 def test_calibrated_frenning_pressure_is_below_the_textbook_hardness(comparison):
-    """model.md §6.1 EVIDENCE: constant α = 3 overpredicts; the FEM supports α ≈ 2 (p/σy plateau)."""
+    """docs/model.md §6.1 EVIDENCE: constant α = 3 overpredicts; the FEM supports α ≈ 2 (p/σy plateau)."""
     _, calibrations, _ = comparison
     alpha = calibrations["Model A+G"].parameters["alpha"]
     assert 1.7 < alpha < 2.3

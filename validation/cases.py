@@ -1,7 +1,7 @@
 """The validation cases: the paper's eight hydrostatic cases and the training/held-out split.
 
-E = 10 GPa and R_p0 = 0.5 mm throughout (model.md §8.1); ν ∈ {0.3, 0.4, 0.45, 0.49} × σy ∈
-{100, 200} MPa. The split keeps both members of each κ/σy pair of model.md §8.2 on the same side
+E = 10 GPa and R_p0 = 0.5 mm throughout (docs/model.md §8.1); ν ∈ {0.3, 0.4, 0.45, 0.49} × σy ∈
+{100, 200} MPa. The split keeps both members of each κ/σy pair of docs/model.md §8.2 on the same side
 ((0.3, 100) ≡ (0.4, 200) held out, (0.4, 100) ≡ (0.45, 200) for training), so that the held-out
 errors are not those of a training curve in disguise, and each side spans all four ν and both σy.
 """
@@ -15,9 +15,11 @@ YOUNGS_MODULUS = 10e9
 RADIUS = 0.5e-3
 """Initial particle radius R_p0 [m] of every case."""
 ERROR_WINDOW = (0.78, 0.98)
-"""Range of ρ = w/R_p0 over which force errors are reported (issue 6)."""
+"""Range of ρ = w/R_p0 over which force errors are reported: that of the accuracy goal (5 % median
+and 10 % maximum force error on held-out cases)."""
 DENSE = 0.9
-"""Relative density D above which the law must beat every baseline (issue 6)."""
+"""Relative density D above which the law must beat every baseline (the accuracy goal): the
+regime where independent-contact laws fail and the R_eq-reduced law is meant to hold."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ class Case:
 
     @property
     def bulk_ratio(self):
-        """κ/σy, the one number that sets F/(σy R_p0²)(ρ) in the model (model.md §8.2)."""
+        """κ/σy, the one number that sets F/(σy R_p0²)(ρ) in the model (docs/model.md §8.2)."""
         return self.bulk_modulus / self.yield_stress
 
     @property

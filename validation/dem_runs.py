@@ -3,7 +3,7 @@
 The packing is a loose random periodic packing of spheres of mean radius R_p0 = 0.5 mm (the FEM
 particle) with 10 % uniform polydispersity at D = 0.6; the law is :class:`dem_contact.FrenningLaw`
 of the ν = 0.3, σy = 100 MPa case with its per-particle R_eq (``variant="particle"``), so that a
-compressed packing can be coloured by each particle's pressure p = κ(1 − (R_eq/R_p0)³) (S-4).
+compressed packing can be coloured by each particle's pressure p = κ(1 − (R_eq/R_p0)³) (docs/model.md (S-4)).
 Runs go into directories of their own and are resumed if interrupted (``dem_mini.run``).
 """
 
@@ -21,6 +21,8 @@ DEM_CASE = Case(0.3, 100e6)
 PARTICLE_DENSITY = 1000.0
 """Solid density [kg/m³] (the material is rate-independent: it only sets the time scale)."""
 START_DENSITY = 0.6
+DEM_DENSITY_RANGE = (0.65, 0.93)
+"""Relative densities over which two compactions' pressure–density curves are compared."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,12 @@ def compaction(start, law, directory, to_density, inertial_number=1e-3, dt_safet
     return DemRun(history, elapsed, directory)
 
 
-def particle_pressure(req_ratio, case=DEM_CASE):
-    """Particle pressure p = κ(1 − J) [Pa] from R_eq/R_p0 (S-4, J = (R_eq/R_p0)³)."""
-    return case.bulk_modulus * (1.0 - np.asarray(req_ratio) ** 3)
+def pressure_density_error(history, reference):
+    """(median, max) of |P/P_ref − 1| over ``DEM_DENSITY_RANGE``: a compaction's pressure against
+    that of a ``reference`` compaction at equal relative density (log-interpolated)."""
+    low, high = DEM_DENSITY_RANGE
+    grid = np.linspace(low, high, 57)
+    values = np.interp(grid, history["relative_density"], np.log(np.maximum(history["pressure"], 1e-30)))
+    base = np.interp(grid, reference["relative_density"], np.log(np.maximum(reference["pressure"], 1e-30)))
+    errors = np.abs(np.expm1(values - base))
+    return float(np.median(errors)), float(np.max(errors))

@@ -6,7 +6,7 @@
    octant with ``.vtu`` frames for the snapshots (quick: n = 8), and the triaxial paths the
    dataset lacks; in ``full`` mode the hydrostatic cases at n = 12, 16, 24 and the triaxial paths
    at n = 16, from which the reference curves and Richardson tables are rebuilt here
-   (:mod:`validation.fem_reference_data`) instead of read from the committed dataset;
+   (:mod:`validation.rebuilt_dataset`) instead of read from the committed dataset;
 2. **hydrostatic comparison** (:mod:`validation.hydrostatic_comparison`);
 3. **triaxial comparison** (:mod:`validation.triaxial_comparison`);
 4. **error against cost** (:mod:`validation.error_vs_cost`), with the DEM compactions;
@@ -15,7 +15,8 @@
 7. **report**: ``REPORT.md`` and its figures (:mod:`validation.report`).
 
 Runs go into ``work_dir``; each is read back if finished and resumed if interrupted, so a killed
-``--full`` run continues where it stopped. Quick mode uses a fresh temporary directory unless a
+``--full`` run continues where it stopped (default ``runs/validation-full``, relative to the
+working directory; ``runs/`` is git-ignored). Quick mode uses a fresh temporary directory unless a
 ``work_dir`` is given, so that its stage timings are real.
 """
 
@@ -27,10 +28,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS, triaxial_case_name
-from .fem_data import DATA_DIR, dataset_curve
-from .study_fem_dataset import LOADING_PERIODS
+from .fem_data import DATA_DIR, LOADING_PERIODS, dataset_curve
 
 PACKAGE_DIR = Path(__file__).resolve().parent
+FULL_WORK_DIR = Path("runs") / "validation-full"
+"""Default run directory of ``--full`` (relative to the working directory, git-ignored)."""
 
 
 @dataclass(frozen=True)
@@ -94,7 +96,7 @@ def reference_data(mode, work_dir, quick_curves, log=print):
     """The directory of the FEM reference data: the committed dataset, or (full) one rebuilt here."""
     if mode.use_dataset:
         return DATA_DIR
-    from .fem_reference_data import write_reference_data
+    from .rebuilt_dataset import write_reference_data
 
     return write_reference_data(quick_curves, work_dir / "fem_data", mode, work_dir / "fem", log)
 
@@ -123,7 +125,7 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
         temporary = tempfile.mkdtemp(prefix="densecontact-validation-")
         work_dir = temporary
     elif work_dir is None:
-        work_dir = Path.home() / ".cache" / "densecontact" / "validation-full"
+        work_dir = FULL_WORK_DIR
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
     log(f"validation ({mode.name}): work directory {work_dir}, report {report_path}; "

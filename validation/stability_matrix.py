@@ -19,12 +19,12 @@ Silently-wrong checks, per system:
 - **FEM** (hydrostatic octant): hourglass energy < 5 % of the internal energy at the end; smallest
   scaled Jacobian > 0; energy balance |W_ext − ΣE|/W_ext < 1 %; the three wall forces equal to
   0.1 %; a smooth force (no fall below its running maximum > 1 %, deviation from a moving
-  quadratic < 2 %, :func:`validation.stiff_cases_fem.smoothness`; for ν = 0.49 also on the
+  quadratic < 2 %, :func:`fem_reference.force_smoothness`; for ν = 0.49 also on the
   dataset's curves); past full density (D > 0.999) the pressure on the bulk law,
   |P/[κ(1 − V/V_p0)] − 1| < 2 %; for a time-step factor, the final force within 1 % of the run at
   half the estimated critical step.
 - **law** (on ρ = w/R_p0 ∈ [0.5, 1], through D = 0.999 and past full density): force finite,
-  non-negative and non-increasing in ρ; (S-5) solved, |P_contact/P_bulk − 1| < 10⁻⁶ off the bulk
+  non-negative and non-increasing in ρ; docs/model.md (S-5) solved, |P_contact/P_bulk − 1| < 10⁻⁶ off the bulk
   branch, with P_contact = 3r̄F̄/(2π) = 2wF/V and P_bulk = κ(1 − J); on the bulk branch
   F = 4w²κ(1 − 8w³/V_p0) to 10⁻³ (down to J = 1/2, below which the law continues linearly by
   design); the tabulated law within its stated bound.
@@ -33,7 +33,7 @@ Silently-wrong checks, per system:
   for a random packing, P(D) within 3 % of the run at the smallest time-step factor (10 % at
   N = 200, :data:`RANDOM_PACKING_TOLERANCE`).
 
-The FEM time-step factors are fractions of the critical step, estimated as 1.2 L_e/c_d (fem.md §0:
+The FEM time-step factors are fractions of the critical step, estimated as 1.2 L_e/c_d (docs/fem.md §0:
 measured by power iteration), so a factor f is ``time_step_safety`` = 1.2 f; the constructor
 accepts safety <= 1, larger factors are also forced past that check to see whether the run itself
 notices. The DEM factors are fractions of the adaptive Gershgorin bound √(2m/Σk).
@@ -55,7 +55,7 @@ from .cases import HYDROSTATIC_CASES, RADIUS, Case
 from .hydrostatic_comparison import write_csv
 
 CRITICAL_SAFETY = 1.2
-"""Critical FEM step over L_e/c_d (fem.md §0)."""
+"""Critical FEM step over L_e/c_d (docs/fem.md §0)."""
 FILLED = 0.999
 """D above which the FEM cell counts as filled (a coarse faceted octant keeps corner pores of ~1e-4)."""
 RANDOM_PACKING_TOLERANCE = {200: 0.10}
@@ -346,7 +346,7 @@ def _initial_bound(law):
 
 def random_packing_rows(dem_runs):
     """The error-vs-cost compactions at time-step factors 1 and 0.5 against the smallest factor."""
-    from .error_vs_cost import _pressure_density_error
+    from .dem_runs import pressure_density_error
 
     dt_rate = min(dem_runs, key=lambda key: key[1])[0]  # the time-step study's inertial number
     by_factor = {factor: run for (rate, factor), run in dem_runs.items() if rate == dt_rate}
@@ -358,7 +358,7 @@ def random_packing_rows(dem_runs):
         if factor == smallest:
             continue
         history = by_factor[factor].history
-        median, largest = _pressure_density_error(history, by_factor[smallest].history)
+        median, largest = pressure_density_error(history, by_factor[smallest].history)
         finite = all(np.all(np.isfinite(history[k])) for k in ("pressure", "relative_density"))
         n = by_factor[factor].directory.name.split("_")[1]
         tolerance = RANDOM_PACKING_TOLERANCE.get(int(n[1:]), 0.03)

@@ -7,7 +7,7 @@ reaction, V/V0, hourglass energy / external work, E_kin / external work and the 
 error, then the relative γ–h difference of the force per mesh. First, the patch-test error of both
 variants on distorted blocks.
 
-    flock /tmp/densecontact-heavy.lock python validation/study_fem_element.py [--meshes 6,8,12]
+    python -m validation.studies.study_fem_element [--meshes 6,8,12]
 """
 
 import argparse
@@ -56,7 +56,7 @@ def relaxed_interior(solid, interior, F):
 
 
 def patch_test_error(material, stabilisation, perturbation, seed, n=3):
-    """fem.md §6 test 1a: max interior-node error / max displacement of a relaxed linear field.
+    """docs/fem.md §6 test 1a: max interior-node error / max displacement of a relaxed linear field.
 
     Boundary nodes of an n³ block with randomly moved interior nodes get x = F X; the interior is
     relaxed to equilibrium (Newton); a patch-test-passing element returns x = F X exactly.
