@@ -13,6 +13,7 @@ from .baselines import HertzLaw, StorakersLaw, ThorntonNingLaw, TruncatedGeometr
 from .cell import simple_cubic_updates
 from .frenning import FrenningLaw, HydrostaticState, equivalent_radius_from_virial
 from .laws import ContactLaw
+from .particle_state import ParticleStateLaw
 from .tabulated import TabulatedLaw, TabulatedParticleLaw, tabulate, tabulate_master_curve
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "FrenningLaw",
     "HertzLaw",
     "HydrostaticState",
+    "ParticleStateLaw",
     "StorakersLaw",
     "TabulatedLaw",
     "TabulatedParticleLaw",

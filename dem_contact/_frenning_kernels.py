@@ -191,8 +191,15 @@ def equivalent_radius_update(params, radius, req, virial, dvirial_dreq):
     quadratic energy this is (M-36); with S' it is a Newton step on the particle's equilibrium,
     which does not fall into the 2-cycle of the fixed-point iteration near full density (§7.1).
     """
-    kind, ratio = int(params[VOLUMETRIC]), params[BULK_RATIO]
-    scale = 4.0 * math.pi * radius**3 * params[YIELD_STRESS]
+    return volume_balance_radius(int(params[VOLUMETRIC]), params[BULK_RATIO], params[YIELD_STRESS], radius, req,
+                                 virial, dvirial_dreq)
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def volume_balance_radius(kind, ratio, sigma, radius, req, virial, dvirial_dreq):
+    """:func:`equivalent_radius_update` for the volumetric energy ``kind`` and kappa/sigma_y = ``ratio``
+    (shared with the particle-state law, whose parameters are laid out differently)."""
+    scale = 4.0 * math.pi * radius**3 * sigma
     s = virial / scale
     s_slope = max(dvirial_dreq, 0.0) * radius / scale
     w_old = req / radius

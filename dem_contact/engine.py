@@ -52,6 +52,7 @@ import numba
 from densecontact.numba_options import CONTRACT_OPTIONS, INLINE_OPTIONS
 
 from . import _frenning_kernels
+from . import _particle_state_kernels
 from ._baseline_kernels import contact_circle_force, hertz, thornton_ning
 from ._frenning_kernels import parameter_tuple, side_from_master_curve
 from ._frenning_layout import YIELD_STRESS
@@ -80,6 +81,12 @@ FRENNING_PARTICLE_TABULATED = 7
 curve); ``params`` of the Frenning law (for the R_eq update) and ``table`` the master-curve table
 of :mod:`dem_contact._table_kernels` with the Frenning ``params`` appended (for the bulk branch)."""
 
+PARTICLE_STATE = 8
+"""Law id of :class:`dem_contact.ParticleStateLaw`: not a pair law. An engine runs a per-particle
+pass (:func:`particle_state_forces` on each particle's contact planes, then the pair force as the
+mean of the two sides) instead of :func:`pair_force`; ``params`` and ``table`` as in
+:mod:`dem_contact._particle_state_layout`."""
+
 LAW_NAMES = {
     HERTZ: "hertz",
     THORNTON_NING: "thornton_ning",
@@ -89,6 +96,7 @@ LAW_NAMES = {
     FRENNING_PARTICLE: "frenning_particle",
     FRENNING_TABULATED: "frenning_tabulated",
     FRENNING_PARTICLE_TABULATED: "frenning_particle_tabulated",
+    PARTICLE_STATE: "particle_state",
 }
 
 _SMALLEST_DISTANCE = 1e-12
@@ -296,3 +304,42 @@ def equivalent_radius_update(law_id, params, radius, req, virial, dvirial_dreq):
             parameter_tuple(params, 0), radius, req, virial, dvirial_dreq
         )
     return radius
+
+
+particle_state_work = _particle_state_kernels.work_arrays
+"""``particle_state_work(planes)``: work arrays of :func:`particle_state_forces` for up to
+``planes`` contact planes (jitted: one set per thread, reused for every particle it handles)."""
+
+
+@numba.njit(**INLINE_OPTIONS)
+def particle_state_cell(normals, distances, count, polygons, counts, scratch, bases, inner, facet_areas):
+    """The cell of one particle's ``count`` planes: (volume [m^3], open flag); fills ``facet_areas``.
+
+    The cell changes little from step to step: an engine may refresh it every few steps and carry
+    its volume forward as V_cell + sum_j |facet_j| (r_j - r_j,refresh) (its exact first derivative).
+    """
+    return _particle_state_kernels.cell_measures(normals, distances, count, polygons, counts, scratch, bases, inner,
+                                                 facet_areas)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def particle_state_forces(params, table, normals, distances, count, radius, req, guess, cell_volume, open_cell,
+                          facet_areas, polygons, counts, scratch, bases, inner, areas, omegas, strain, forces):
+    """One particle under the particle-state law: the force [N] on each of its ``count`` planes.
+
+    ``normals`` (k, 3) unit vectors from the particle centre, ``distances`` (k,) [m] (radical-plane
+    distances (M-38) for pairs), ``radius`` R_p0, ``req`` its current R_eq, ``guess`` its previous
+    free radius, the cell from :func:`particle_state_cell`. Fills ``forces`` and ``areas``
+    (contact areas). Returns (free radius R [m], porosity, fully dense flag). The pair force is
+    the mean of the two sides.
+    """
+    return _particle_state_kernels.state_forces(params, table, normals, distances, count, radius, req, guess,
+                                                cell_volume, open_cell, facet_areas, polygons, counts, scratch,
+                                                bases, inner, areas, omegas, strain, forces)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def particle_state_radius_update(params, radius, req, virial, dvirial_dreq):
+    """New R_eq of one particle of the particle-state law from its virial S and dS/dR_eq (M-36)."""
+    return _frenning_kernels.volume_balance_radius(int(params[2]), params[1], params[0], radius, req, virial,
+                                                   dvirial_dreq)

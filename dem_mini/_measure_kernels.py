@@ -49,7 +49,7 @@ def contact_sums(s, radius, lengths, start, neighbours, contact_force, tangentia
         ``sum_c F_c delta_c`` [J], a scale of the elastic energy stored in the contacts (for
         Hertz it is 5/2 of it).
     contacts : int64 ndarray (n,)
-        Number of geometric contacts (d < R_i + R_j) of each particle.
+        Number of contacts of each particle: geometric (d < R_i + R_j) or carrying force.
     """
     n = s.shape[0]
     fabric = np.zeros((3, 3))
@@ -63,13 +63,14 @@ def contact_sums(s, radius, lengths, start, neighbours, contact_force, tangentia
         for p in range(start[i], start[i + 1]):
             j = neighbours[p]
             dx, dy, dz, d, reach = pair_geometry(s, radius, lengths, i, j)
-            if d >= reach:
+            if d >= reach and contact_force[p] <= 0.0:  # (a law of the particle state reaches farther)
                 continue
             contacts[i] += 1
             contacts[j] += 1
-            lens += lens_volume(d, radius[i], radius[j])
+            if d < reach:
+                lens += lens_volume(d, radius[i], radius[j])
             max_overlap_ratio = max(max_overlap_ratio, 2.0 * (reach - d) / reach)
-            energy_scale += contact_force[p] * (reach - d)
+            energy_scale += contact_force[p] * max(reach - d, 0.0)
             f_n = contact_force[p] / d
             fx = f_n * dx
             fy = f_n * dy

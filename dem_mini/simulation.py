@@ -11,19 +11,30 @@ import math
 import numba
 import numpy as np
 
+from dem_contact import engine
+from dem_contact._cell_kernels import MAX_PLANES
 from densecontact import DivergenceError, checks
 
-from . import _measure_kernels, _neighbour_kernels, _step_kernels
+from . import _measure_kernels, _neighbour_kernels, _state_kernels, _step_kernels
 from .neighbours import bin_order, check_cell_size, neighbour_list
 from .packing import Packing
 
-_PARTICLE_ARRAYS = ("s", "u", "acc", "omega", "angular_acc", "radius", "req", "mass", "inertia", "ids")
+_PARTICLE_ARRAYS = ("s", "u", "acc", "omega", "angular_acc", "radius", "req", "mass", "inertia", "ids", "free",
+                    "slope", "cell_volume", "cell_open")
 _CONTACT_STATE = ("history", "tangential")
 _REFERENCE_OVERLAP = 0.01
 _REFERENCE_CONTACTS = 12
 MAX_BLOCKS = 4
 """The force pass splits the rows into one block per numba thread (at most this many), each with
 its own force buffer; results are bit-identical for the same number of threads."""
+INITIAL_INFLATION = 1.05
+"""Particle-state law: the neighbour list starts with radii 1.05 R_p0 (a free radius exceeds R_p0
+as the particle densifies) and widens by :data:`INFLATION_GROWTH` when a free radius nears it."""
+INFLATION_GROWTH = 1.08
+SLOPE_INTERVAL = 10
+"""Particle-state law: steps between the finite-difference refreshes of dS/dR_eq (M-36)."""
+CELL_INTERVAL = 10
+"""Particle-state law: steps between rebuilds of the particles' cells (carried to first order between)."""
 
 
 class Simulation:
@@ -61,6 +72,11 @@ class Simulation:
         if not isinstance(packing, Packing):
             raise ValueError(f"packing must be a dem_mini.Packing, got {type(packing).__name__}")
         self.law = law
+        self.particle_state = law.law_id == engine.PARTICLE_STATE
+        if self.particle_state and (friction or viscous_damping):
+            raise ValueError("friction and viscous_damping must be 0 with the particle-state law "
+                             f"(frictionless, Cundall damping only), got {friction!r} and {viscous_damping!r}")
+        self.inflation = INITIAL_INFLATION if self.particle_state else 1.0
         self.settings = {
             "particle_density": checks.positive("particle_density", particle_density),
             "local_damping": checks.in_range("local_damping", local_damping, 0.0, 1.0, low_open=False),
@@ -79,7 +95,7 @@ class Simulation:
         self.rebuilds = 0
         radius = packing.radii.copy()
         self.skin = self.settings["skin_fraction"] * 2.0 * float(np.mean(radius))
-        self.list_reach = 2.0 * float(np.max(radius)) + self.skin
+        self.list_reach = 2.0 * self.inflation * float(np.max(radius)) + self.skin
         check_cell_size(self.lengths, self.list_reach)
         self._init_particles(packing, radius)
         self._init_time_step()
@@ -96,6 +112,10 @@ class Simulation:
         self.radius = radius
         self.mass = rho * 4.0 / 3.0 * np.pi * radius**3
         self.req = radius.copy() if self.law.uses_equivalent_radius else np.zeros(0)
+        self.free = radius.copy() if self.particle_state else np.zeros(0)
+        self.slope = np.zeros(n if self.particle_state else 0)
+        self.cell_volume = np.zeros(n if self.particle_state else 0)
+        self.cell_open = np.ones(n if self.particle_state else 0, dtype=np.bool_)
         self.ids = np.arange(n, dtype=np.int64)
         rotational = n if frictional else 0
         self.omega = np.zeros((rotational, 3))
@@ -171,7 +191,7 @@ class Simulation:
             if array.shape[0]:
                 setattr(self, name, np.ascontiguousarray(array[order]))
         old_start, old_neighbours = self.start, self.neighbours
-        self.start, self.neighbours = neighbour_list(self.s, self.radius, self.lengths, self.skin)
+        self.start, self.neighbours = neighbour_list(self.s, self.inflation * self.radius, self.lengths, self.skin)
         m = self.neighbours.shape[0]
         if self.law.has_history:
             self.history = self._carry(old_start, old_neighbours, self.history.reshape(-1, 1), order,
@@ -180,6 +200,8 @@ class Simulation:
             self.tangential = self._carry(old_start, old_neighbours, self.tangential, order, True)
         self.contact_force = np.zeros(m)
         self._split_rows()
+        if self.particle_state:
+            self._build_adjacency()
         self.s_build = self.s.copy()
         self.lengths_build = self.lengths.copy()
         self.rebuilds += 1
@@ -195,6 +217,22 @@ class Simulation:
             self.stiffness_parts = np.zeros((n_blocks, n))
             self.torque_parts = np.zeros((n_blocks, rotational, 3))
             self.virial_parts = np.zeros((n_blocks, n_req, 2))
+
+    def _build_adjacency(self):
+        """Particle-state law: both directions of the list, particle blocks and side arrays."""
+        self.adj_start, self.adj_other, _, self.pair_slots = _state_kernels.adjacency(self.start, self.neighbours,
+                                                                                     self.n)
+        self.max_planes = int(max(1, np.max(np.diff(self.adj_start))))
+        if self.max_planes > MAX_PLANES:
+            raise DivergenceError(f"a particle has {self.max_planes} listed neighbours, more than the "
+                                  f"particle-state law's {MAX_PLANES} planes", self.step, self.time)
+        n_blocks = self.blocks.shape[0] - 1
+        self.particle_blocks = np.linspace(0, self.n, n_blocks + 1).round().astype(np.int64)
+        self.side_force = np.zeros(self.adj_other.shape[0])
+        self.side_area = np.zeros(self.adj_other.shape[0])
+        self.facet_slot = np.zeros(self.adj_other.shape[0])
+        self.reference_slot = np.zeros(self.adj_other.shape[0])
+        self.cell_fresh = False
 
     def _carry(self, old_start, old_neighbours, values, order, odd):
         return _neighbour_kernels.carry_history(old_start, old_neighbours, np.ascontiguousarray(values),
@@ -215,9 +253,18 @@ class Simulation:
                 self.rebuild()
                 pending = True
                 continue
+            if status == _state_kernels.WIDER_LIST:
+                self.inflation *= INFLATION_GROWTH
+                self.list_reach = 2.0 * self.inflation * float(np.max(self.radius)) + self.skin
+                check_cell_size(self.lengths, self.list_reach)
+                self.rebuild()
+                pending = True
+                continue
             raise DivergenceError(self._describe(status), self.step, self.time)
 
     def _call_advance(self, n_steps, pending):
+        if self.particle_state:
+            return self._call_state_advance(n_steps, pending)
         law, cfg = self.law, self.settings
         steps, status, dt, elapsed, max_km = _step_kernels.advance(
             n_steps, pending, law.law_id, law.params, law.table, self.s, self.u, self.acc,
@@ -232,6 +279,25 @@ class Simulation:
         self.time += elapsed
         self.dt = dt
         self.max_stiffness_over_mass = max_km
+        return steps, status
+
+    def _call_state_advance(self, n_steps, pending):
+        law, cfg = self.law, self.settings
+        steps, status, dt, elapsed, max_km, largest = _state_kernels.advance(
+            n_steps, pending, law.params, law.table, self.s, self.u, self.acc, self.radius, self.req, self.free,
+            self.slope, self.cell_volume, self.cell_open, self.mass, self.lengths, self.rates, self.start,
+            self.neighbours, self.blocks, self.adj_start, self.adj_other, self.pair_slots, self.facet_slot,
+            self.reference_slot, self.particle_blocks, self.max_planes, self.side_force, self.side_area,
+            self.contact_force, 2.0 * law.E / (1.0 - law.nu**2), law.bulk_modulus, cfg["local_damping"], self.force,
+            self.force_parts, self.stiffness_parts, self.s_build, self.lengths_build, self.skin, self.list_reach,
+            self.inflation, SLOPE_INTERVAL, CELL_INTERVAL, self.step, self.cell_fresh, self.dt, self.dt_max,
+            cfg["dt_safety"], cfg["dt"] is None)
+        self.cell_fresh = True
+        self.step += steps
+        self.time += elapsed
+        self.dt = dt
+        self.max_stiffness_over_mass = max_km
+        self.largest_free_ratio = largest
         return steps, status
 
     def _describe(self, status):
@@ -251,8 +317,10 @@ class Simulation:
         names = _PARTICLE_ARRAYS + _CONTACT_STATE + (
             "start", "neighbours", "blocks", "contact_force", "force", "torque", "s_build",
             "lengths_build", "lengths", "rates", "initial_lengths")
+        if self.particle_state:
+            names += ("free", "slope", "cell_volume", "cell_open")
         state = {name: getattr(self, name) for name in names}
-        for name in ("time", "step", "dt", "rebuilds", "max_stiffness_over_mass", "dt_max"):
+        for name in ("time", "step", "dt", "rebuilds", "max_stiffness_over_mass", "dt_max", "inflation"):
             state[name] = np.array(getattr(self, name))
         return state
 
@@ -264,6 +332,8 @@ class Simulation:
             else:
                 setattr(self, name, np.ascontiguousarray(value))
         self._split_rows()
+        if self.particle_state:
+            self._build_adjacency()
 
     def velocities(self):
         """Fluctuation velocities [m/s] in the input particle order (a copy)."""

@@ -577,11 +577,12 @@ def triaxial_rows(histories, psi_b=PSI_B_DEFAULT, law=None, cache_dir=None, timi
     ``loop_time``.
     """
     paths = [p for p in histories if p in TRIAXIAL_PATHS]
-    scenes = [triaxial_scene(p, psi_b, **options) for p in paths]
+    scales = [histories[p][2] if len(histories[p]) > 2 else 1.0 for p in paths]
+    scenes = [triaxial_scene(p, psi_b, radius_scale=s, **options) for p, s in zip(paths, scales)]
     mdr = run_scenes(scenes, cache_dir, timing=timing)
     rows = []
     for path, scene, history in zip(paths, scenes, mdr):
-        fem, source = histories[path]
+        fem, source = histories[path][:2]
         forces = triaxial_forces(fem, history, scene)
         fastest = np.min(np.stack([fem[f"relative_position_{a}"] for a in "xyz"], axis=1), axis=1)
         low, high = triaxial_window(path)

@@ -431,12 +431,37 @@ def onset_text(profile):
                "it does **not** fall monotonically towards π/6 in this run; the fixed D₀ should be revisited."))
 
 
+TRIAXIAL_GOAL = (0.05, 0.15)
+"""The particle-state law's goal on every held-out triaxial wall: median and maximum |e|."""
+
+
+def state_law_verdict(rows):
+    """The particle-state law against its triaxial goal, wall by wall, training and held out apart."""
+    from .triaxial_comparison import STATE_LAW
+
+    mine = [r for r in rows if r["law"] == STATE_LAW]
+    if not mine:
+        return ""
+    held = [r for r in mine if r.get("split") == "held-out"]
+    training = [r for r in mine if r.get("split") == "training"]
+    missed = [r for r in held if r["median"] > TRIAXIAL_GOAL[0] or r["max"] > TRIAXIAL_GOAL[1]]
+    described = lambda r: f"{r['path']} {r['wall']} ({_pct(r['median'])} / {_pct(r['max'])})"  # noqa: E731
+    text = (f"**{STATE_LAW}** (calibrated on the hydrostatic training cases and on "
+            f"{', '.join(sorted({r['path'] for r in training})) or 'no triaxial path'}): on the "
+            f"{len(held)} held-out walls the goal (median ≤ {TRIAXIAL_GOAL[0]:.0%}, max ≤ {TRIAXIAL_GOAL[1]:.0%}) is "
+            + ("**met** on every one." if not missed else
+               f"**missed** on {len(missed)}: {', '.join(described(r) for r in missed)}; met on the others.")
+            + (f" On its training path: {', '.join(described(r) for r in training)}." if training else ""))
+    return text
+
+
 def triaxial_section(context, report_dir):
     rows, figure, sources = context.triaxial
     if not rows:
         return "## 2. Triaxial comparison\n\nNo triaxial FEM data was available.\n"
     table = _table(["path", "wall", "law", "FEM", "median |e|", "max |e|", "F_FEM end [N]", "F_law end [N]"],
-                   [[r["path"], r["wall"], r["law"], r["fem_source"], _pct(r["median"]), _pct(r["max"]),
+                   [[r["path"], r["wall"], r["law"] + (" (training)" if r.get("split") == "training" else ""),
+                     r["fem_source"], _pct(r["median"]), _pct(r["max"]),
                      f"{r['fem_force_end']:.1f}", f"{r['law_force_end']:.1f}"] for r in rows])
     worst = {}
     for r in rows:
@@ -447,43 +472,49 @@ def triaxial_section(context, report_dir):
     plain = ("The hydrostatic law does **not** carry over to: " + ", ".join(bad) + " (median error of the "
              "better of the two Model A+G variants above 5 %)." if bad else
              "Both Model A+G variants stay within 5 % median error on every triaxial wall.")
-    plain += " " + mdr_triaxial_verdict(rows)
     return f"""## 2. Triaxial comparison (ν = 0.3, σy = 100 MPa)
 
 Walls at rates 1:0:0 (closed die: the lateral walls held at first contact), 1:0.5:0.5 and
 1:1:0.5. *local*: each wall on its own, F_k = F_law(w_k) (a stateless or tabulated engine);
-*particle R_eq*: one R_eq from the particle's virial, each face R_eq² σy f(w_k/R_eq).
-Errors over the rows where the fastest wall is at ρ ∈ [0.78, 0.98] (closed die [0.6, 0.98]) and
-that wall's FEM force exceeds 1 % of its largest value.
+*particle R_eq*: one R_eq from the particle's virial, each face R_eq² σy f(w_k/R_eq); the
+*particle-state law* (`dem_contact.ParticleStateLaw`, docs/model.md §9.5): the particle's contacts
+seen together, a ball of free radius R clipped by its cell with volume conservation over all
+contacts, the state-dependent pressure on indented contacts, the bulge pressure on contacts the
+particle bulges against, and Gurson's porous-cell stress as confinement. Every law is evaluated
+for the FEM's discrete particle (radius s R_p0). Errors over the rows where the fastest wall is at
+ρ ∈ [0.78, 0.98] (closed die [0.6, 0.98]) and that wall's FEM force exceeds 1 % of its largest value.
 
-{plain} Either variant sees each contact only through its own distance, so a wall that has not
-reached the particle's initial radius carries no force, while the FEM particle, flattened along x,
-bulges against it; and the master curve's confinement (impingement, pore closure) is that of six
-equal walls. ∞ / inf: with one particle R_eq, a face pushed past the full-density end of the
-master curve (w/R_eq < r̄_d, reached in the closed die) has no finite force in the hydrostatic law.
+{state_law_verdict(rows)}
+
+{plain} Both local variants see each contact only through its own distance, so a wall that has
+not reached the particle's initial radius carries no force, while the FEM particle, flattened
+along x, bulges against it. ∞ / inf: with one particle R_eq, a face pushed past the full-density
+end of the master curve (w/R_eq < r̄_d, reached in the closed die) has no finite force in the
+hydrostatic law. {mdr_triaxial_verdict(rows)}
 
 {table}
 
-{_figure(context, figure, 'Triaxial paths: FEM wall forces (thick, colour = wall) and the law variants (Model A+G dashed: local, dotted: particle R_eq; P-1 dash-dot: local, dash-dot-dot: particle R_eq)', report_dir) if figure else ''}
+{_figure(context, figure, 'Triaxial paths: FEM wall forces (thick, colour = wall) and the laws (particle-state law solid; Model A+G dashed: local, dotted: particle R_eq; P-1 dash-dot: local, dash-dot-dot: particle R_eq)', report_dir) if figure else ''}
 """
 
 
 def mdr_triaxial_verdict(rows):
-    """Per path and wall: is the best of our laws better than the best MDR row (median |e|)?"""
-    ours, theirs = {}, {}
-    for r in rows:
-        key = (r["path"], r["wall"])
-        side = theirs if r["law"].startswith("MDR") else ours
-        if r["median"] < side.get(key, (np.inf, ""))[0]:
-            side[key] = (r["median"], r["law"])
-    if not theirs:
-        return ""
-    wins = [f"{p} {w}" for (p, w), (m, _) in ours.items() if (p, w) in theirs and m <= theirs[(p, w)][0]]
-    losses = [f"{p} {w} ({_pct(m)} against MDR's {_pct(theirs[(p, w)][0])})" for (p, w), (m, _) in ours.items()
-              if (p, w) in theirs and m > theirs[(p, w)][0]]
-    return (f"Against LAMMPS's MDR (best of its rows per wall, median error): ours is better on "
-            f"{len(wins)} of {len(wins) + len(losses)} walls" + (f" ({', '.join(wins)})" if wins else "")
-            + (f"; MDR is **better** on {', '.join(losses)}." if losses else "."))
+    """Wall by wall: the particle-state law against each MDR row set (median and maximum |e|)."""
+    from .triaxial_comparison import STATE_LAW
+
+    ours = {(r["path"], r["wall"]): r for r in rows if r["law"] == STATE_LAW}
+    labels = list(dict.fromkeys(r["law"] for r in rows if r["law"].startswith("MDR")))
+    sentences = []
+    for label in labels:
+        theirs = {(r["path"], r["wall"]): r for r in rows if r["law"] == label}
+        keys = [k for k in ours if k in theirs]
+        better = [k for k in keys if ours[k]["median"] <= theirs[k]["median"] and ours[k]["max"] <= theirs[k]["max"]]
+        worse = [f"{p} {w} (median {_pct(ours[(p, w)]['median'])} / max {_pct(ours[(p, w)]['max'])} against "
+                 f"{_pct(theirs[(p, w)]['median'])} / {_pct(theirs[(p, w)]['max'])})"
+                 for (p, w) in keys if (p, w) not in better]
+        sentences.append(f"Against **{label}** the particle-state law is better (median and maximum) on "
+                         f"{len(better)} of {len(keys)} walls" + (f"; not on {', '.join(worse)}." if worse else "."))
+    return " ".join(sentences)
 
 
 def cost_section(context, report_dir):

@@ -24,8 +24,9 @@ import numpy as np
 from dem_contact import bulk, hydrostatic
 
 from .candidates import DEFAULT_LAW
-from .cases import TRIAXIAL_CASE, TRIAXIAL_PATHS, triaxial_case_name, triaxial_final_position
-from .fem_data import dataset_curve, quick_triaxial
+from .cases import Case, TRIAXIAL_CASE, TRIAXIAL_PATHS, triaxial_case_name, triaxial_final_position
+from .fem_data import dataset_curve, discrete_radius_scale, quick_triaxial
+from .state_law import TRAINING_PATH
 from .hydrostatic_comparison import write_csv
 from .plotting import pyplot, save
 
@@ -83,42 +84,54 @@ def local_forces(law, walls):
 
 
 def path_histories(data_dir, quick_dir=None, n=6):
-    """The FEM history of each triaxial path: the dataset's, else a quick run at level n (if ``quick_dir``)."""
+    """The FEM history of each triaxial path, ``{path: (history, source, s)}``: the dataset's, else a
+    quick run at level n (if ``quick_dir``); s = R_h0/R_p0 is the discrete particle's radius scale."""
     histories = {}
     for name, rates in TRIAXIAL_PATHS.items():
         stem = triaxial_case_name(name)
         curve = dataset_curve(stem, data_dir)
         if curve is not None:
-            histories[name] = (curve.history, curve.source)
+            histories[name] = (curve.history, curve.source, curve.radius_scale)
         elif quick_dir is not None:
             history = quick_triaxial(TRIAXIAL_CASE, rates, n, Path(quick_dir) / f"{stem}_n{n}",
                                      triaxial_final_position(name))
             loaded = history["time"] > 0.0
-            histories[name] = ({k: v[loaded] for k, v in history.items()}, f"quick run n={n}")
+            histories[name] = ({k: v[loaded] for k, v in history.items()}, f"quick run n={n}",
+                               discrete_radius_scale(n))
     return histories
 
 
-def predictions(history, calibrations):
-    """Dict of law label -> face forces (rows, 3) along the FEM path."""
-    from .candidates import candidate
+STATE_LAW = "Particle-state law"
+"""Row label of ``dem_contact.ParticleStateLaw`` with its shipped calibration."""
 
+
+def predictions(history, calibrations, scale=1.0):
+    """Dict of law label -> face forces (rows, 3) along the FEM path, for a particle of radius s R_p0."""
+    from dem_contact import ParticleStateLaw
+
+    from .candidates import candidate
+    from .state_law import box_forces
+
+    case = Case(TRIAXIAL_CASE.nu, TRIAXIAL_CASE.yield_stress, radius=scale * TRIAXIAL_CASE.radius)
     walls = np.stack([history[f"wall_position_{a}"] for a in AXES], axis=1)
     out = {}
     for name in ("Model A+G", DEFAULT_LAW):
         parameters = calibrations[name].parameters
-        law = candidate(name).law(TRIAXIAL_CASE, parameters)
+        law = candidate(name).law(case, parameters)
         out[f"{name}, local"] = local_forces(law, walls)
-        out[f"{name}, particle R_eq"] = particle_forces(master_curve_of(name, parameters), walls)
+        out[f"{name}, particle R_eq"] = particle_forces(master_curve_of(name, parameters, case), walls, case)
+    state = ParticleStateLaw(case.E, case.nu, case.yield_stress, case.radius)
+    out[STATE_LAW] = box_forces(state, history, np.arange(walls.shape[0]), case.radius)
     return out
 
 
 def error_rows(histories, calibrations):
     rows = []
-    for path, (history, source) in histories.items():
+    for path, (history, source, scale) in histories.items():
         window = WINDOWS.get(path, DEFAULT_WINDOW)
         fastest = np.min(np.stack([history[f"relative_position_{a}"] for a in AXES], axis=1), axis=1)
         inside = (fastest >= window[0]) & (fastest <= window[1])
-        for label, forces in predictions(history, calibrations).items():
+        for label, forces in predictions(history, calibrations, scale).items():
             for k, axis in enumerate(AXES):
                 fem = history[f"force_{axis}"]
                 use = inside & (fem > 0.01 * fem.max())
@@ -126,6 +139,7 @@ def error_rows(histories, calibrations):
                     continue
                 errors = np.abs(forces[use, k] / fem[use] - 1.0)
                 rows.append({"path": path, "law": label, "wall": axis, "fem_source": source,
+                             "split": "training" if path == TRAINING_PATH and label == STATE_LAW else "held-out",
                              "rows": int(use.sum()), "median": float(np.median(errors)),
                              "max": float(np.max(errors)),
                              "fem_force_end": float(fem[inside][-1]) if np.any(inside) else float("nan"),
@@ -134,7 +148,8 @@ def error_rows(histories, calibrations):
 
 
 LAW_LINES = {"Model A+G, local": "--", "Model A+G, particle R_eq": ":",
-             f"{DEFAULT_LAW}, local": "-.", f"{DEFAULT_LAW}, particle R_eq": (0, (5, 1, 1, 1, 1, 1))}
+             f"{DEFAULT_LAW}, local": "-.", f"{DEFAULT_LAW}, particle R_eq": (0, (5, 1, 1, 1, 1, 1)),
+             STATE_LAW: "-"}
 """Line style of each law variant in :func:`plot` (colour = wall)."""
 
 
@@ -144,13 +159,13 @@ def plot(histories, calibrations, path):
     figure, axes = plt.subplots(1, max(1, len(histories)), figsize=(5 * max(1, len(histories)), 4.2))
     axes = np.atleast_1d(axes)
     colours = {"x": "k", "y": "#1f77b4", "z": "#d62728"}
-    for axis, (name, (history, source)) in zip(axes, histories.items()):
+    for axis, (name, (history, source, scale)) in zip(axes, histories.items()):
         fastest = np.min(np.stack([history[f"relative_position_{a}"] for a in AXES], axis=1), axis=1)
         for k, a in enumerate(AXES):
             axis.plot(fastest, history[f"force_{a}"], color=colours[a], lw=(3.4, 2.4, 1.6)[k], alpha=0.45,
                       label=f"FEM F_{a}")
-        for label, forces in predictions(history, calibrations).items():
-            style = {"ls": LAW_LINES[label], "lw": 1.1}
+        for label, forces in predictions(history, calibrations, scale).items():
+            style = {"ls": LAW_LINES[label], "lw": 1.8 if label == STATE_LAW else 1.1}
             for k, a in enumerate(AXES):
                 axis.plot(fastest, forces[:, k], color=colours[a], **style,
                           label=label if a == "x" else None)
@@ -169,4 +184,4 @@ def compare(calibrations, data_dir, out_dir, quick_dir=None, n=6):
     rows = error_rows(histories, calibrations)
     write_csv(Path(out_dir) / "triaxial_errors.csv", rows)
     figure = plot(histories, calibrations, Path(out_dir) / "triaxial_forces.png") if histories else None
-    return rows, figure, {name: source for name, (_, source) in histories.items()}
+    return rows, figure, {name: entry[1] for name, entry in histories.items()}

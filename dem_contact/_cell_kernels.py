@@ -1,0 +1,332 @@
+"""Numba kernels of the clipped-sphere cell geometry (twin: :mod:`dem_contact.cell_geometry`).
+
+One particle at the origin with k contact planes n_j . x = r_j. Work arrays are passed in so that
+an engine's per-particle pass allocates nothing: ``polygons`` (k, MAX_VERTICES, 2),
+``counts`` (k,) int64, ``scratch`` (MAX_VERTICES, 2) and ``bases`` (k, 2, 3). Formulas and
+conventions are those of the numpy module (docs/model.md §9.5, M-40, M-47). ``inner`` (k,)
+holds, per facet, the radius of the largest disk about the foot point inside it: a contact disk
+no larger is a full circle (area pi a^2, solid angle 2 pi (1 - r/R)), computed without the
+polygon, which is all a particle needs before its contacts impinge.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS
+
+from .cell_geometry import BOUND_FACTOR
+
+MAX_PLANES = 64
+"""Most planes per particle (a DEM particle has at most ~14 in contact and ~30 listed neighbours)."""
+MAX_VERTICES = 4 + MAX_PLANES + 6
+"""Most vertices of one facet: the start square, one per clipping plane, six cube faces."""
+_NEWTON_ITERATIONS = 100
+_TOLERANCE = 1e-14
+"""Relative size of the last Newton step of the free radius (its error is about the step squared)."""
+
+
+def work_arrays(planes=MAX_PLANES):
+    """Work arrays ``(polygons, counts, scratch, bases, inner)`` of :func:`build_facets` for up to
+    ``planes`` planes (``inner`` (k,): the radius of the largest disk about the foot point inside
+    each facet, 0 when the foot point is outside it)."""
+    return (np.empty((planes, MAX_VERTICES, 2)), np.zeros(planes, np.int64), np.empty((MAX_VERTICES, 2)),
+            np.empty((planes, 2, 3)), np.zeros(planes))
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _tangent_basis(nx, ny, nz, bases, k):
+    if abs(nx) < 0.9:
+        hx, hy, hz = 1.0, 0.0, 0.0
+    else:
+        hx, hy, hz = 0.0, 1.0, 0.0
+    ax, ay, az = ny * hz - nz * hy, nz * hx - nx * hz, nx * hy - ny * hx
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / length, ay / length, az / length
+    bases[k, 0, 0], bases[k, 0, 1], bases[k, 0, 2] = ax, ay, az
+    bases[k, 1, 0], bases[k, 1, 1], bases[k, 1, 2] = ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _clip(polygons, counts, k, scratch, a, b, c):
+    """Sutherland–Hodgman clip of polygon k by a u + b v <= c, in place (via ``scratch``)."""
+    m = counts[k]
+    if m == 0:
+        return
+    n = 0
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        pu, pv = polygons[k, i, 0], polygons[k, i, 1]
+        qu, qv = polygons[k, j, 0], polygons[k, j, 1]
+        fp, fq = a * pu + b * pv - c, a * qu + b * qv - c
+        if fp <= 0.0:
+            scratch[n, 0], scratch[n, 1] = pu, pv
+            n += 1
+        if (fp < 0.0 < fq) or (fq < 0.0 < fp):
+            t = fp / (fp - fq)
+            scratch[n, 0], scratch[n, 1] = pu + (qu - pu) * t, pv + (qv - pv) * t
+            n += 1
+    for i in range(n):
+        polygons[k, i, 0], polygons[k, i, 1] = scratch[i, 0], scratch[i, 1]
+    counts[k] = n
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def build_facets(normals, distances, count, polygons, counts, scratch, bases, inner):
+    """Facet polygons of the first ``count`` planes into ``polygons``/``counts`` and their inner
+    radii into ``inner``; True if the cell is open."""
+    largest = 0.0
+    for k in range(count):
+        largest = max(largest, distances[k])
+    half = BOUND_FACTOR * largest
+    open_cell = False
+    for k in range(count):
+        nx, ny, nz, r = normals[k, 0], normals[k, 1], normals[k, 2], distances[k]
+        _tangent_basis(nx, ny, nz, bases, k)
+        big = 4.0 * half
+        polygons[k, 0, 0], polygons[k, 0, 1] = -big, -big
+        polygons[k, 1, 0], polygons[k, 1, 1] = big, -big
+        polygons[k, 2, 0], polygons[k, 2, 1] = big, big
+        polygons[k, 3, 0], polygons[k, 3, 1] = -big, big
+        counts[k] = 4
+        fx, fy, fz = r * nx, r * ny, r * nz
+        for j in range(count):
+            if j != k:
+                a = normals[j, 0] * bases[k, 0, 0] + normals[j, 1] * bases[k, 0, 1] + normals[j, 2] * bases[k, 0, 2]
+                b = normals[j, 0] * bases[k, 1, 0] + normals[j, 1] * bases[k, 1, 1] + normals[j, 2] * bases[k, 1, 2]
+                _clip(polygons, counts, k, scratch, a, b,
+                      distances[j] - (normals[j, 0] * fx + normals[j, 1] * fy + normals[j, 2] * fz))
+        for axis in range(3):
+            foot = (fx, fy, fz)[axis]
+            for sign in (1.0, -1.0):
+                _clip(polygons, counts, k, scratch, sign * bases[k, 0, axis], sign * bases[k, 1, axis],
+                      half - sign * foot)
+        limit = half * (1.0 - 1e-12)
+        for i in range(counts[k]):
+            u, v = polygons[k, i, 0], polygons[k, i, 1]
+            for axis in range(3):
+                x = (fx, fy, fz)[axis] + u * bases[k, 0, axis] + v * bases[k, 1, axis]
+                if abs(x) >= limit:
+                    open_cell = True
+        inner[k] = _inner_radius(polygons, counts, k)
+    return open_cell
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _inner_radius(polygons, counts, k):
+    """Distance from the origin (the foot point) to the nearest edge line of the counter-clockwise
+    polygon k, 0 if the origin is not strictly inside it."""
+    m = counts[k]
+    if m < 3:
+        return 0.0
+    nearest = math.inf
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        pu, pv = polygons[k, i, 0], polygons[k, i, 1]
+        du, dv = polygons[k, j, 0] - pu, polygons[k, j, 1] - pv
+        length = math.sqrt(du * du + dv * dv)
+        if length == 0.0:
+            continue
+        signed = (du * (-pv) - dv * (-pu)) / length  # > 0: the origin is on the inner (left) side
+        if signed <= 0.0:
+            return 0.0
+        nearest = min(nearest, signed)
+    return nearest
+
+
+@numba.njit(**INLINE_OPTIONS)
+def polygon_area(polygons, counts, k):
+    """Area of polygon k (shoelace)."""
+    m = counts[k]
+    if m < 3:
+        return 0.0
+    total = 0.0
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        total += polygons[k, i, 0] * polygons[k, j, 1] - polygons[k, j, 0] * polygons[k, i, 1]
+    return 0.5 * total
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _triangle_solid_angle(r, pu, pv, qu, qv):
+    """Signed solid angle from (0, 0, -r) of the flat triangle (0, p, q) in z = 0 (Van Oosterom–Strackee)."""
+    lp = math.sqrt(pu * pu + pv * pv + r * r)
+    lq = math.sqrt(qu * qu + qv * qv + r * r)
+    numerator = r * (pu * qv - pv * qu)
+    denominator = r * lp * lq + r * r * lq + r * r * lp + (pu * qu + pv * qv + r * r) * r
+    return 2.0 * math.atan2(numerator, denominator)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _piece(u0, v0, u1, v1, a, r, big):
+    """(area, solid angle) of the triangle (0, p0, p1), p0 and p1 on one side of the circle |x| = a."""
+    mu, mv = 0.5 * (u0 + u1), 0.5 * (v0 + v1)
+    if mu * mu + mv * mv <= a * a:
+        return 0.5 * (u0 * v1 - v0 * u1), _triangle_solid_angle(r, u0, v0, u1, v1)
+    sweep = math.atan2(u0 * v1 - v0 * u1, u0 * u1 + v0 * v1)
+    return 0.5 * a * a * sweep, sweep * (1.0 - r / big)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _edge_piece(pu, pv, qu, qv, a, r, big):
+    """Signed (area, solid angle) of the triangle (0, p, q) cut by the disk |x| <= a (up to 3 pieces)."""
+    du, dv = qu - pu, qv - pv
+    dd = du * du + dv * dv
+    pd = pu * du + pv * dv
+    pp = pu * pu + pv * pv - a * a
+    t1, t2 = 1.0, 1.0
+    if dd > 0.0:
+        disc = pd * pd - dd * pp
+        if disc > 0.0:
+            root = math.sqrt(disc)
+            t1, t2 = (-pd - root) / dd, (-pd + root) / dd
+            t1 = min(max(t1, 0.0), 1.0)
+            t2 = min(max(t2, 0.0), 1.0)
+    area, omega = 0.0, 0.0
+    previous = 0.0
+    for t in (t1, t2, 1.0):
+        if t > previous:
+            piece = _piece(pu + previous * du, pv + previous * dv, pu + t * du, pv + t * dv, a, r, big)
+            area += piece[0]
+            omega += piece[1]
+            previous = t
+    return area, omega
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def contact_patch(polygons, counts, inner, k, distance, free_radius):
+    """Area and solid angle of facet k ∩ disk of radius sqrt(R^2 - r^2) (twin: ``cell_geometry.contact_patch``)."""
+    m = counts[k]
+    if free_radius <= distance or m < 3:
+        return 0.0, 0.0
+    a = math.sqrt((free_radius - distance) * (free_radius + distance))
+    if a <= inner[k]:  # the whole disk is in the facet
+        return math.pi * a * a, 2.0 * math.pi * (1.0 - distance / free_radius)
+    area, omega = 0.0, 0.0
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        piece = _edge_piece(polygons[k, i, 0], polygons[k, i, 1], polygons[k, j, 0], polygons[k, j, 1],
+                            a, distance, free_radius)
+        area += piece[0]
+        omega += piece[1]
+    return area, omega
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def clipped_volume(polygons, counts, inner, distances, count, free_radius, areas, omegas):
+    """V(R) and dV/dR of the clipped ball (M-47); fills ``areas`` and ``omegas`` (solid angles)."""
+    contact_volume, covered = 0.0, 0.0
+    for k in range(count):
+        areas[k], omegas[k] = contact_patch(polygons, counts, inner, k, distances[k], free_radius)
+        contact_volume += distances[k] * areas[k]
+        covered += omegas[k]
+    free = 4.0 * math.pi - covered
+    return contact_volume / 3.0 + free_radius**3 * free / 3.0, free_radius * free_radius * free
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def free_radius(polygons, counts, inner, distances, count, volume, guess, areas, omegas):
+    """R with V(R) = ``volume`` by Newton's method from ``guess``, safeguarded by bisection.
+
+    V(R) rises and is concave (its slope, the free surface R^2 (4 pi - sum Omega), shrinks as the
+    planes cut more of the ball), so Newton's iterates from below stay below the root and one from
+    above lands below it: from the previous step's R a DEM particle needs one or two. Returns inf
+    when the cell holds less than ``volume`` (V reaches the cell volume with zero slope). Fills
+    ``areas`` and ``omegas`` at the root.
+    """
+    low = (3.0 * volume / (4.0 * math.pi)) ** (1.0 / 3.0)
+    high = math.inf
+    radius = max(guess, low) if guess < math.inf else low
+    value, slope = clipped_volume(polygons, counts, inner, distances, count, radius, areas, omegas)
+    for _ in range(_NEWTON_ITERATIONS):
+        if value < volume:
+            low = radius
+        else:
+            high = radius
+        if slope <= 0.0:
+            if value < volume:  # the ball covers the cell and still holds too little
+                return math.inf
+            trial = 0.5 * (low + high)
+        else:
+            trial = radius - (value - volume) / slope
+            if not (low <= trial <= high):
+                trial = 0.5 * (low + high) if high < math.inf else 2.0 * radius
+        if abs(trial - radius) <= _TOLERANCE * radius:
+            radius = trial
+            break
+        radius = trial
+        value, slope = clipped_volume(polygons, counts, inner, distances, count, radius, areas, omegas)
+    clipped_volume(polygons, counts, inner, distances, count, radius, areas, omegas)
+    return radius
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def full_disks(normals, distances, count, reach):
+    """True when no two planes within ``reach`` of the centre meet inside the ball of radius ``reach``
+    and each such plane's foot point is inside every other's half-space (M-43, M-44): then every
+    contact of a ball of radius <= reach is a full disk, and V is the truncated sphere (M-40)."""
+    reach2 = reach * reach
+    for j in range(count):
+        rj = distances[j]
+        if rj >= reach:
+            continue
+        for k in range(j + 1, count):
+            rk = distances[k]
+            if rk >= reach:
+                continue
+            c = normals[j, 0] * normals[k, 0] + normals[j, 1] * normals[k, 1] + normals[j, 2] * normals[k, 2]
+            if rj * c > rk or rk * c > rj:  # a foot point beyond the other plane (shadowed)
+                return False
+            sine2 = 1.0 - c * c
+            if sine2 <= 1e-12 or rj * rj + rk * rk - 2.0 * rj * rk * c < reach2 * sine2:
+                return False  # the planes' common line passes through the ball
+    return True
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def contact_facets(normals, distances, count, reach, polygons, counts, scratch, bases, inner):
+    """The facets of the planes within ``reach`` as far as the ball of radius ``reach`` sees them.
+
+    Planes at r >= reach get no facet (they cannot touch the ball); the others are clipped by one
+    another only (a plane beyond the ball cuts a facet only outside it), and with
+    :func:`full_disks` not even that: every facet is then a full plane about its foot point
+    (``inner`` = inf). Enough for :func:`free_radius` and the contact areas at any R <= reach; the
+    cell's own volume needs :func:`build_facets`.
+    """
+    disks = full_disks(normals, distances, count, reach)
+    big = 4.0 * reach
+    for k in range(count):
+        counts[k] = 0
+        inner[k] = 0.0
+        if distances[k] >= reach:
+            continue
+        nx, ny, nz, r = normals[k, 0], normals[k, 1], normals[k, 2], distances[k]
+        _tangent_basis(nx, ny, nz, bases, k)
+        polygons[k, 0, 0], polygons[k, 0, 1] = -big, -big
+        polygons[k, 1, 0], polygons[k, 1, 1] = big, -big
+        polygons[k, 2, 0], polygons[k, 2, 1] = big, big
+        polygons[k, 3, 0], polygons[k, 3, 1] = -big, big
+        counts[k] = 4
+        if disks:
+            inner[k] = math.inf
+            continue
+        fx, fy, fz = r * nx, r * ny, r * nz
+        for j in range(count):
+            if j != k and distances[j] < reach:
+                a = normals[j, 0] * bases[k, 0, 0] + normals[j, 1] * bases[k, 0, 1] + normals[j, 2] * bases[k, 0, 2]
+                b = normals[j, 0] * bases[k, 1, 0] + normals[j, 1] * bases[k, 1, 1] + normals[j, 2] * bases[k, 1, 2]
+                _clip(polygons, counts, k, scratch, a, b,
+                      distances[j] - (normals[j, 0] * fx + normals[j, 1] * fy + normals[j, 2] * fz))
+        inner[k] = _inner_radius(polygons, counts, k)
+    return disks
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def cell_volume(polygons, counts, distances, count, facet_areas):
+    """(1/3) sum_k r_k |facet_k|, and the facet areas into ``facet_areas``."""
+    total = 0.0
+    for k in range(count):
+        facet_areas[k] = polygon_area(polygons, counts, k)
+        total += distances[k] * facet_areas[k]
+    return total / 3.0
