@@ -10,17 +10,19 @@ The distribution ships four packages that know as little about each other as pos
 This small package holds what all of them share and nothing else: the one set of numba options
 (:data:`densecontact.numba_options.NUMBA_OPTIONS`), parameter checks that raise a ``ValueError``
 naming the parameter and its valid range (:mod:`densecontact.checks`), atomic files, histories and
-run directories (:mod:`densecontact.io`), the error raised on divergence
-(:class:`DivergenceError`) and an optional progress bar (:mod:`densecontact.progress`).
+run directories (:mod:`densecontact.io`), the errors a run stops with (:class:`DivergenceError`,
+:class:`RunLimitError`, :class:`RunInterrupted`), Ctrl-C as a checkpoint request
+(:mod:`densecontact.interrupt`), the command lines' one error path (:mod:`densecontact.cli`) and an
+optional progress bar (:mod:`densecontact.progress`).
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .errors import DivergenceError
+from .errors import DivergenceError, RunInterrupted, RunLimitError
 
 try:
     __version__ = version("densecontact")
 except PackageNotFoundError:  # running from a source tree that was not installed
     __version__ = "0+unknown"
 
-__all__ = ["DivergenceError", "__version__"]
+__all__ = ["DivergenceError", "RunInterrupted", "RunLimitError", "__version__"]

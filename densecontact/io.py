@@ -13,6 +13,7 @@ import os
 import platform
 import sys
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -52,9 +53,23 @@ def atomic_savez(path, **arrays):
 
 
 def load_npz(path):
-    """Read an ``.npz`` file fully into a dict of arrays (the file is closed on return)."""
-    with np.load(path, allow_pickle=False) as data:
-        return {key: data[key] for key in data.files}
+    """Read an ``.npz`` file fully into a dict of arrays (the file is closed on return).
+
+    A missing file raises ``FileNotFoundError``; an empty, truncated or foreign one a
+    ``ValueError`` that names it.
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+    except FileNotFoundError:
+        raise
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a readable .npz file ({type(error).__name__}: {error})") from None
+
+
+def jsonable(data):
+    """``data`` as it reads back from JSON (tuples become lists, numpy values Python ones)."""
+    return json.loads(json.dumps(data, default=_jsonable))
 
 
 def _jsonable(value):
@@ -107,8 +122,85 @@ def write_run_json(directory, kind, parameters):
 
 
 def read_run_json(directory):
-    """Return the ``run.json`` record of a run directory as a dict."""
-    return json.loads((Path(directory) / "run.json").read_text())
+    """Return the ``run.json`` record of a run directory as a dict.
+
+    A missing file raises ``FileNotFoundError``; one that is not a JSON object a ``ValueError``.
+    """
+    path = Path(directory) / "run.json"
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path} is not valid JSON ({error}): the run directory is damaged") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{path} is not a run record (a JSON object with 'kind' and 'parameters')")
+    return record
+
+
+def run_directory(out, name="out"):
+    """``out`` as a ``Path`` a run can use as its directory, or a ``ValueError`` naming ``name``.
+
+    Refused: anything but a non-empty ``str`` or path (``""`` would silently mean the current
+    directory), and an existing path that is not a directory. The directory is not created here.
+    """
+    if not isinstance(out, (str, os.PathLike)):
+        raise ValueError(f"{name} must be a path (str or os.PathLike), got {type(out).__name__}")
+    text = os.fspath(out)
+    if not isinstance(text, str) or not text.strip():
+        raise ValueError(f"{name} must be a non-empty path, got {out!r}")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{name}={text!r} exists and is not a directory")
+    return path
+
+
+def differences(saved, new, skip=(), prefix=""):
+    """What differs between two parameter records (as read from JSON), as short phrases.
+
+    Nested dicts and lists of dicts are compared entry by entry (``stages[0].to_density (0.7 ->
+    0.75)``); keys of ``saved`` in ``skip`` (top level), and keys ``saved`` lacks (an earlier
+    version did not record them), are not compared.
+    """
+    found = []
+    for key in saved:
+        name = f"{prefix}{key}"
+        if key in skip and not prefix:
+            continue
+        if key not in new:
+            found.append(f"{name} ({_short(saved[key])} -> absent)")
+            continue
+        old, now = saved[key], new[key]
+        if isinstance(old, dict) and isinstance(now, dict):
+            found += differences(old, now, prefix=name + ".")
+        elif (isinstance(old, list) and isinstance(now, list) and len(old) == len(now)
+              and all(isinstance(x, dict) for x in old + now)):
+            for k, (a, b) in enumerate(zip(old, now)):
+                found += differences(a, b, prefix=f"{name}[{k}].")
+        elif old != now:
+            found.append(f"{name} ({_short(old)} -> {_short(now)})")
+    return found
+
+
+def _short(value):
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def existing_run(directory, kind):
+    """The ``run.json`` record of ``directory`` if it holds a run of ``kind``; ``None`` if none.
+
+    ``kind`` is a record kind or its prefix: ``"fem_reference"`` matches
+    ``"fem_reference.hydrostatic"``, ``"dem_mini.run"`` only itself (not ``"dem_mini.lammps"``).
+    A run of another kind raises a ``ValueError`` that names it.
+    """
+    if not (Path(directory) / "run.json").exists():
+        return None
+    record = read_run_json(directory)
+    if not isinstance(record.get("kind"), str) or not isinstance(record.get("parameters"), dict):
+        raise ValueError(f"{Path(directory) / 'run.json'} is not a run record (it needs 'kind' and 'parameters')")
+    if record["kind"] != kind and not record["kind"].startswith(kind + "."):
+        raise ValueError(f"{directory} holds a {record['kind']} run, not a {kind} one: "
+                         "pick another directory")
+    return record
 
 
 class History:
@@ -194,11 +286,14 @@ def read_history_csv(path):
     with open(path, encoding="utf-8") as handle:
         header = handle.readline().strip().split(",")
         rows = []
-        for line in handle:
+        for number, line in enumerate(handle, start=2):
             fields = line.strip().split(",")
             if len(fields) != len(header) or "" in fields:
                 continue
-            rows.append([float(f) for f in fields])
+            try:
+                rows.append([float(f) for f in fields])
+            except ValueError:
+                raise ValueError(f"{path}: line {number} is not a row of numbers: the history is damaged") from None
     table = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
     return {name: table[:, k].copy() for k, name in enumerate(header)}
 
