@@ -15,6 +15,11 @@ unloading; pass 0.0 when ``law.has_history`` is false). The force returned is th
 normal force magnitude (>= 0) and ``stiffness`` is dF/d(overlap) at fixed equivalent radii.
 No overlap (distance >= sum of radii, or >= radius for a wall) always gives zero force.
 
+**Contract on the law id.** ``law_id`` must be one of :data:`LAW_NAMES`. The dispatchers do not
+check it, so that the pair loop pays nothing for it: an unknown id falls through to the last
+branch (the exact Frenning kernels) and returns that law's value. An engine checks the id once,
+where it binds a law (``dem_mini.Simulation`` does, with ``dem_mini.simulation.check_law``).
+
 Engines allocate per-contact history only if ``law.has_history`` and keep per-particle R_eq only
 if ``law.uses_equivalent_radius``; for those, after each force pass, they call
 :func:`equivalent_radius_update` per particle with ``virial`` = sum over the particle's contacts of

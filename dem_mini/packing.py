@@ -119,7 +119,7 @@ def random_packing(n, radius, density, seed=None, polydispersity=0.0, distributi
     distribution : {"uniform", "lognormal"}
         Radius distribution.
     max_sweeps : int
-        Projection sweeps allowed before giving up with a ``ValueError``.
+        Projection sweeps allowed (>= 1) before giving up with a ``ValueError``.
     """
     n = checks.integer("n", n, low=1)
     radius = checks.positive("radius", radius)
@@ -129,6 +129,9 @@ def random_packing(n, radius, density, seed=None, polydispersity=0.0, distributi
     if distribution == "uniform" and polydispersity >= 1.0 / math.sqrt(3.0):
         raise ValueError(f"polydispersity must be in [0, {1 / math.sqrt(3):.4f}) for uniform radii, "
                          f"got {polydispersity}")
+    max_sweeps = checks.integer("max_sweeps", max_sweeps, low=1)
+    if seed is not None:
+        checks.integer("seed", seed, low=0)
     rng = np.random.default_rng(seed)
     radii = sample_radii(n, radius, polydispersity, distribution, rng)
     length = (np.sum(4.0 / 3.0 * np.pi * radii**3) / density) ** (1.0 / 3.0)

@@ -3,7 +3,11 @@
 A run is a list of stages. At every control point (every ``control_interval`` steps) the current
 stage sets the three cell strain rates [1/s] (compression positive, the cell length obeys
 ``dl_k/dt = -rate_k l_k``) from the latest measurements, and says whether it is finished. Every
-stage also stops on ``max_time`` [s] or ``max_steps``.
+stage also stops on ``max_time`` [s] or ``max_steps``; a stage given neither is bounded by
+:data:`DEFAULT_MAX_STEPS`, and reaching that bound before the target raises
+:class:`densecontact.RunLimitError` (a bound the user gives ends the stage without error).
+Stages refuse targets they cannot reach: a density target without net compression, a pressure
+target without any compressing axis, an unbounded hold of a packing whose contacts carry no force.
 """
 
 import math
@@ -12,6 +16,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from densecontact import checks
+
+
+DEFAULT_MAX_STEPS = 10_000_000
+"""Steps a stage without ``max_steps`` and ``max_time`` may take before it is stopped with an error
+(about a thousand times a compaction from D = 0.6 to 0.95 at I = 1e-3)."""
 
 
 def _optional(check, name, value, *args):
@@ -35,6 +44,14 @@ class _Stage:
             return f"max_steps {self.max_steps} reached"
         return None
 
+    @property
+    def bounded(self):
+        """Whether the user gave the stage a bound (``max_time`` or ``max_steps``)."""
+        return self.max_time is not None or self.max_steps is not None
+
+    def check_state(self, sim, measured):
+        """Raise ``ValueError`` if the stage cannot reach its target from this state (default: no check)."""
+
     def steps_allowed(self, sim, n_steps):
         """Shorten a chunk of ``n_steps`` so as not to overshoot a target (default: unchanged)."""
         return n_steps
@@ -50,7 +67,8 @@ class Compression(_Stage):
 
     Give exactly one of ``rate`` (isotropic, [1/s]), ``rates`` (per axis, a triaxial path; negative
     entries extend the cell) or ``inertial_number`` (isotropic, with the rate re-evaluated at every
-    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; dem.md §3.2).
+    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; dem.md §3.2; the cap
+    itself while no contact carries force, where P is only kinetic and would stall a loose packing).
     The stage ends at ``to_density`` (mass-based relative density; the last chunk is shortened
     to land on it within one step) or ``to_pressure`` [Pa].
 
@@ -77,10 +95,13 @@ class Compression(_Stage):
         _optional(checks.positive, "to_pressure", self.to_pressure)
         if self.rates is not None:
             object.__setattr__(self, "rates", tuple(checks.finite_array("rates", self.rates, shape=(3,)).tolist()))
-        if self.rate is None and self.rates is None and self.to_density is None and self.to_pressure is None \
-                and self.max_time is None and self.max_steps is None:
-            raise ValueError("a constant-inertial-number compression needs to_density, to_pressure, "
-                             "max_time or max_steps")
+            if self.to_density is not None and not sum(self.rates) > 0.0:
+                raise ValueError(f"rates must compress the cell (sum > 0) to reach to_density, got {self.rates}")
+            if self.to_pressure is not None and not max(self.rates) > 0.0:
+                raise ValueError(f"rates must compress along at least one axis to reach to_pressure, "
+                                 f"got {self.rates}")
+        if self.to_density is None and self.to_pressure is None and not self.bounded:
+            raise ValueError("a compression needs to_density, to_pressure, max_time or max_steps")
 
     def strain_rates(self, sim, measured):
         """Rates for the next chunk [1/s]."""
@@ -90,7 +111,9 @@ class Compression(_Stage):
             return np.full(3, self.rate)
         cap = self.max_rate if self.max_rate is not None else 1e-4 / sim.dt_max
         pressure = measured["pressure"]
-        if pressure <= 0.0:
+        if pressure <= 0.0 or not math.isfinite(measured["unbalanced_force_ratio"]):
+            # unloaded, or a gas whose pressure is only kinetic (no contact carries force): a rate
+            # from it would stall the compression of a loose packing
             return np.full(3, cap)
         diameter = 2.0 * float(np.mean(sim.radius))
         rate = self.inertial_number / diameter * math.sqrt(pressure / sim.settings["particle_density"])
@@ -186,7 +209,11 @@ class PressureControl(_Stage):
 
 @dataclass(frozen=True)
 class Hold(_Stage):
-    """Fixed cell: relax until the unbalanced-force ratio is below ``unbalanced_force_ratio``."""
+    """Fixed cell: relax until the unbalanced-force ratio is below ``unbalanced_force_ratio``.
+
+    Without ``max_steps`` or ``max_time`` the hold refuses (``ValueError``) a packing in which no
+    contact carries force: its ratio is undefined (inf) and would stay so.
+    """
 
     unbalanced_force_ratio: float = 1e-3
 
@@ -196,6 +223,13 @@ class Hold(_Stage):
 
     def strain_rates(self, sim, measured):
         return np.zeros(3)
+
+    def check_state(self, sim, measured):
+        if not self.bounded and not math.isfinite(measured["unbalanced_force_ratio"]):
+            raise ValueError(
+                "a Hold cannot reach an unbalanced-force ratio: no contact of the packing carries force "
+                f"(relative density {measured['relative_density']:.4g}, loose or come apart); compress it "
+                "further first, or give the hold max_steps or max_time")
 
     def target_reason(self, sim, measured):
         if measured["unbalanced_force_ratio"] <= self.unbalanced_force_ratio:

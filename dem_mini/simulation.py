@@ -11,6 +11,8 @@ import math
 import numba
 import numpy as np
 
+from dem_contact import engine
+from dem_contact._frenning_layout import FLOOR_VOLUME_RATIO
 from densecontact import DivergenceError, checks
 
 from . import _measure_kernels, _neighbour_kernels, _step_kernels
@@ -24,6 +26,39 @@ _REFERENCE_CONTACTS = 12
 MAX_BLOCKS = 4
 """The force pass splits the rows into one block per numba thread (at most this many), each with
 its own force buffer; results are bit-identical for the same number of threads."""
+_COINCIDENT = 1e-6
+"""Centres closer than this fraction of R_i + R_j are refused: the contact normal is undefined."""
+_LAW_ATTRIBUTES = ("law_id", "params", "table", "has_history", "uses_equivalent_radius", "radius",
+                   "stiffness")
+_VOLUMETRIC_LAWS = (engine.FRENNING_HYDROSTATIC, engine.FRENNING_PARTICLE, engine.FRENNING_TABULATED,
+                    engine.FRENNING_PARTICLE_TABULATED)
+
+
+def max_relative_density(law):
+    """The largest mass-based relative density ``sum V_p0 / V_cell`` the law can represent.
+
+    The Frenning laws carry the particles' elastic volume loss: their bulk branch is exact down to
+    J = V / V_0 = 1/2 (``dem_contact._frenning_layout.FLOOR_VOLUME_RATIO``), hence 2. The
+    independent-contact laws (Hertz, Thornton-Ning, Storakers, truncated geometry) keep every
+    particle's volume: past 1 the spheres would hold more solid than the cell, hence 1.
+    """
+    return 1.0 / FLOOR_VOLUME_RATIO if law.law_id in _VOLUMETRIC_LAWS else 1.0
+
+
+def check_law(law):
+    """Refuse an object that is not a :mod:`dem_contact` law the engine can dispatch.
+
+    The engine's dispatchers (:func:`dem_contact.engine.pair_force`) do not check the law id in
+    the hot loop; an id they do not know would silently take another law's branch. It is checked
+    here, once, where a simulation is built.
+    """
+    missing = [name for name in _LAW_ATTRIBUTES if not hasattr(law, name)]
+    if missing:
+        raise ValueError(f"law must be a dem_contact contact law, got a {type(law).__name__} "
+                         f"without {', '.join(missing)}")
+    if isinstance(law.law_id, (bool, np.bool_)) or law.law_id not in engine.LAW_NAMES:
+        known = ", ".join(f"{k} ({name})" for k, name in engine.LAW_NAMES.items())
+        raise ValueError(f"law.law_id must be one of {known}, got {law.law_id!r}")
 
 
 class Simulation:
@@ -35,7 +70,7 @@ class Simulation:
         Initial positions, radii (the initial radii R_p0) and cell.
     law : dem_contact.ContactLaw
         Normal contact law (``law_id``, ``params``, ``table``, ``has_history``,
-        ``uses_equivalent_radius``).
+        ``uses_equivalent_radius``); its ``law_id`` is checked (:func:`check_law`).
     particle_density : float
         Solid density [kg/m^3], > 0.
     local_damping : float
@@ -48,7 +83,9 @@ class Simulation:
     tangential_ratio : float
         Tangential over normal tangent stiffness, > 0 (used with friction only).
     dt : float, optional
-        Fixed time step [s]; refused if above the stability bound. Default: adaptive.
+        Fixed time step [s]; refused if above the stability bound of the initial contacts (without
+        contacts: of one contact at 1 % overlap of the lightest particle), and the run stops if
+        the contacts stiffen past it. Default: adaptive.
     dt_safety : float
         Adaptive dt as a fraction of the Gershgorin stability bound ``sqrt(2 m_i / K_i)``, in (0, 1].
     skin_fraction : float
@@ -60,6 +97,7 @@ class Simulation:
                  dt_safety=0.5, skin_fraction=0.1):
         if not isinstance(packing, Packing):
             raise ValueError(f"packing must be a dem_mini.Packing, got {type(packing).__name__}")
+        check_law(law)
         self.law = law
         self.settings = {
             "particle_density": checks.positive("particle_density", particle_density),
@@ -108,6 +146,22 @@ class Simulation:
         self.history = np.zeros(0)
         self.tangential = np.zeros((0, 3))
         self.rebuild()
+        self._check_coincident()
+
+    def _check_coincident(self):
+        """Refuse pairs whose centres (nearly) coincide: no contact normal, NaN forces."""
+        rows = np.repeat(np.arange(self.n), np.diff(self.start))
+        cols = self.neighbours
+        ds = self.s[cols] - self.s[rows]
+        ds -= np.round(ds)
+        distance = np.linalg.norm(ds * self.lengths, axis=1)
+        close = distance < _COINCIDENT * (self.radius[rows] + self.radius[cols])
+        if np.any(close):
+            k = int(np.argmax(close))
+            i, j = sorted((int(self.ids[rows[k]]), int(self.ids[cols[k]])))
+            raise ValueError(
+                f"particles {i} and {j} have coincident centres (distance {distance[k]:.3g} m, less than "
+                f"{_COINCIDENT:g} (R_i + R_j)): the contact normal is undefined; move them apart")
 
     def _init_time_step(self):
         law = self.law
@@ -127,6 +181,11 @@ class Simulation:
         elif fixed > bound:
             raise ValueError(f"dt must be <= the stability bound sqrt(2 m_i/K_i) = {bound:.6g} s of "
                              f"the initial packing, got {fixed!r}")
+        elif bound == math.inf and fixed > math.sqrt(2.0 * m_min / k_ref):
+            raise ValueError(
+                f"dt must be <= {math.sqrt(2.0 * m_min / k_ref):.6g} s, the stability bound sqrt(2 m/k) of "
+                f"one contact at 1 % overlap of the lightest particle (the packing has no contacts yet "
+                f"to bound it), got {fixed!r}")
         else:
             self.dt = fixed
 
@@ -136,6 +195,12 @@ class Simulation:
     def n(self):
         """Number of particles."""
         return self.radius.shape[0]
+
+    @property
+    def force_blocks(self):
+        """Row blocks of the force pass, one per numba thread (at most :data:`MAX_BLOCKS`); a run
+        continues bit-identically only with the same number."""
+        return max(1, min(numba.get_num_threads(), MAX_BLOCKS))
 
     @property
     def frictional(self):
@@ -186,7 +251,7 @@ class Simulation:
 
     def _split_rows(self):
         """Row blocks of equal pair counts, one per thread, and their force buffers."""
-        n_blocks = max(1, min(numba.get_num_threads(), MAX_BLOCKS))
+        n_blocks = self.force_blocks
         bounds = np.searchsorted(self.start, np.arange(1, n_blocks) * self.neighbours.shape[0] / n_blocks)
         self.blocks = np.concatenate([[0], bounds, [self.n]]).astype(np.int64)
         if getattr(self, "force_parts", np.zeros((0, 0, 3))).shape[0] != n_blocks:
@@ -204,7 +269,7 @@ class Simulation:
 
     def advance(self, n_steps):
         """Run ``n_steps`` steps at the current :attr:`rates`; raise ``DivergenceError`` on divergence."""
-        remaining = int(n_steps)
+        remaining = checks.integer("n_steps", n_steps, low=0)
         pending = False
         while True:
             steps, status = self._call_advance(remaining, pending)
@@ -257,13 +322,57 @@ class Simulation:
         return state
 
     def restore(self, state):
-        """Load a :meth:`state` dict (from a checkpoint of a run with the same settings)."""
-        for name, value in state.items():
+        """Load a :meth:`state` dict (a checkpoint of a run of this packing, law and settings).
+
+        Everything is checked before anything is set: the names, dtypes and shapes (particle
+        arrays against this simulation, contact arrays against the stored neighbour list), the
+        indices (``ids`` a permutation, the list within range) and the radii and masses per
+        particle; a state of another run raises ``ValueError`` instead of reaching the kernels.
+        """
+        values = self._checked_state(state)
+        for name, value in values.items():
             if value.ndim == 0:
                 setattr(self, name, value.item())
             else:
                 setattr(self, name, np.ascontiguousarray(value))
         self._split_rows()
+
+    def _checked_state(self, state):
+        expected = self.state()
+        if not isinstance(state, dict):
+            raise ValueError(f"state must be a dict of arrays from Simulation.state(), got {type(state).__name__}")
+        missing, unknown = sorted(set(expected) - set(state)), sorted(set(state) - set(expected))
+        if missing or unknown:
+            raise ValueError(f"state is not one of this simulation: missing {missing}, unknown {unknown}")
+        values = {name: np.asarray(state[name]) for name in expected}
+        pairs = values["neighbours"].shape[0] if values["neighbours"].ndim == 1 else -1
+        for name, current in expected.items():
+            value, want = values[name], current.shape
+            if name in ("neighbours", "contact_force"):
+                want = (pairs,)
+            elif name == "history":
+                want = (pairs,) if self.law.has_history else (0,)
+            elif name == "tangential":
+                want = (pairs, 3) if self.frictional else (0, 3)
+            elif name == "blocks":  # recomputed for this process's threads
+                want = value.shape if value.ndim == 1 else (-1,)
+            if value.dtype != current.dtype or value.shape != want:
+                raise ValueError(
+                    f"state[{name!r}] must be {current.dtype} of shape {want} for this simulation "
+                    f"({self.n} particles, {'with' if self.frictional else 'no'} friction, law "
+                    f"{self.law.name}), got {value.dtype} of shape {value.shape}")
+        start, neighbours, ids = values["start"], values["neighbours"], values["ids"]
+        if start[0] != 0 or start[-1] != pairs or np.any(np.diff(start) < 0) or (
+                pairs and (neighbours.min() < 0 or neighbours.max() >= self.n)):
+            raise ValueError("state['start'] and state['neighbours'] are not a neighbour list of this packing")
+        if not np.array_equal(np.sort(ids), np.arange(self.n)):
+            raise ValueError("state['ids'] must be a permutation of the particle indices")
+        mine, theirs = np.argsort(self.ids), np.argsort(ids)
+        for name in ("radius", "mass"):
+            if not np.array_equal(values[name][theirs], getattr(self, name)[mine]):
+                raise ValueError(f"state[{name!r}] differs from this simulation's: a state of another "
+                                 "packing or particle density")
+        return values
 
     def velocities(self):
         """Fluctuation velocities [m/s] in the input particle order (a copy)."""
@@ -319,7 +428,7 @@ class Simulation:
             "mechanical_coordination": float(contacts[kept].sum()) / n_kept if n_kept else 0.0,
             "rattler_fraction": 1.0 - n_kept / self.n,
             "kinetic_energy": kinetic,
-            "unbalanced_force_ratio": net_force / mean_contact_force if n_contacts else math.inf,
+            "unbalanced_force_ratio": net_force / mean_contact_force if mean_contact_force > 0.0 else math.inf,
             "inertial_number": self.inertial_number(pressure),
             "max_overlap_ratio": max_overlap_ratio,
             "rebuilds": self.rebuilds,
