@@ -4,20 +4,26 @@
     python -m fem_reference triaxial --rates 1,0.5,0.5 --nu 0.3 --yield-stress 100e6 --out DIR
     python -m fem_reference --resume DIR
 
-E = 10 GPa and R = 0.5 mm by default; m defaults to round(2n/3). Ctrl-C stops with a valid partial
-history; ``--resume DIR`` continues from the last checkpoint and gives the same history as an
-uninterrupted run. Columns: ``fem_reference.scenes.COLUMN_DOCS``.
+E = 10 GPa and R = 0.5 mm by default; m defaults to round(2n/3). A checkpoint is written every
+``--checkpoint-every`` seconds of wall time (120; 0: at every history row) and on Ctrl-C or
+SIGTERM, which then stop with a valid partial history; ``--resume DIR`` continues from the last
+checkpoint and gives the same history as an uninterrupted run. Errors are one line on standard
+error (:mod:`densecontact.cli`). Columns: ``fem_reference.scenes.COLUMN_DOCS``.
 """
 
 import argparse
-import signal
+import shlex
 import sys
 
-from densecontact import DivergenceError
+from densecontact import io
+from densecontact.cli import ArgumentParser, run_command
 
 from .material import Material
 from .mesh import octant_mesh
 from .scenes import DEFAULT_DAMPING, DEFAULT_LOADING_PERIODS, DEFAULT_RAMP_PERIODS, Scene, hydrostatic, triaxial
+
+
+PROG = "python -m fem_reference"
 
 
 def _scene_options(parser):
@@ -44,11 +50,18 @@ def _scene_options(parser):
     parser.add_argument("--time-step-safety", type=float, default=0.85, help="Δt / (L_e/c_d) (0.85)")
     parser.add_argument("--frames", type=int, default=0, help="number of .vtu frames (0)")
     parser.add_argument("--out", required=True, help="run directory")
+    _checkpoint_option(parser, argparse.SUPPRESS)
+
+
+def _checkpoint_option(parser, default):
+    parser.add_argument("--checkpoint-every", type=float, default=default, metavar="SECONDS",
+                        help="wall-clock seconds between checkpoints (120; 0: at every history row)")
 
 
 def _parser():
-    parser = argparse.ArgumentParser(prog="python -m fem_reference", description=__doc__.splitlines()[0])
+    parser = ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
     parser.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint")
+    _checkpoint_option(parser, 120.0)
     commands = parser.add_subparsers(dest="scene")
     _scene_options(commands.add_parser("hydrostatic", help="equal wall rates"))
     tri = commands.add_parser("triaxial", help="wall rates in a given ratio (1,0,0: closed die)")
@@ -86,34 +99,28 @@ def scene_from_arguments(argv):
     return _build(_parser().parse_args([*argv, "--out", "unused"]))
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt  # a kill (SIGTERM) ends the run like Ctrl-C: the history is saved
+def _run(args):
+    if args.resume:
+        scene, options = Scene.from_run(io.run_directory(args.resume, "--resume"))
+        out, frames, resume = args.resume, options["frames"], True
+    else:
+        out = io.run_directory(args.out, "--out")
+        scene, frames, resume = _build(args), args.frames, False
+    print(f"fem_reference {scene.kind}: {scene.mesh!r}, rates {scene.rates.tolist()} to "
+          f"{scene.to}, {scene.loading_periods:g} T1 → {out}", file=sys.stderr)
+    history = scene.run(out=out, frames=frames, resume=resume, checkpoint_interval=args.checkpoint_every)
+    print(f"done: {len(history['time'])} rows, final ρ_x = {history['relative_position_x'][-1]:.4f}, "
+          f"F_x = {history['force_x'][-1]:.5g} N, R_eq = {history['equivalent_radius'][-1]:.6g} m")
 
 
 def main(argv=None):
-    signal.signal(signal.SIGTERM, _interrupt)
+    """Entry point; returns the process exit status (:mod:`densecontact.cli`)."""
     parser = _parser()
     args = parser.parse_args(argv)
     if (args.resume is None) == (args.scene is None):
         parser.error("give a scene (hydrostatic or triaxial) or --resume DIR")
-    try:
-        if args.resume:
-            scene, options = Scene.from_run(args.resume)
-            out, frames, resume = args.resume, options["frames"], True
-        else:
-            scene, out, frames, resume = _build(args), args.out, args.frames, False
-        print(f"fem_reference {scene.kind}: {scene.mesh!r}, rates {scene.rates.tolist()} to "
-              f"{scene.to}, {scene.loading_periods:g} T1 → {out}", file=sys.stderr)
-        history = scene.run(out=out, frames=frames, resume=resume)
-    except ValueError as error:
-        parser.exit(2, f"error: {error}\n")
-    except DivergenceError as error:
-        parser.exit(3, f"diverged: {error}\n")
-    except KeyboardInterrupt:
-        parser.exit(130, f"interrupted: the history so far is in {out}; continue with --resume {out}\n")
-    print(f"done: {len(history['time'])} rows, final ρ_x = {history['relative_position_x'][-1]:.4f}, "
-          f"F_x = {history['force_x'][-1]:.5g} N, R_eq = {history['equivalent_radius'][-1]:.6g} m")
-    return 0
+    out = args.resume or args.out
+    return run_command(PROG, lambda: _run(args), resume_hint=f"{PROG} --resume {shlex.quote(out)}")
 
 
 if __name__ == "__main__":

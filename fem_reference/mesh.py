@@ -22,6 +22,13 @@ from densecontact import checks
 
 from . import _geometry_kernels as geometry
 
+MAX_ELEMENTS = 2_000_000
+"""Largest octant mesh :func:`octant_mesh` builds: about 8 GB for a simulation at
+:data:`BYTES_PER_ELEMENT` (the paper's mesh, n = 24 and m = 16, has 41 472 elements)."""
+BYTES_PER_ELEMENT = 3.9e3
+"""Peak memory of mesh, material state and solver per element, measured at n = 24 and 48
+(3.87 and 3.78 kB)."""
+
 # Parent coordinates of the eight nodes (VTK = FB order), shape (8, 3).
 PARENT_COORDINATES = np.array(
     [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
@@ -186,7 +193,7 @@ def octant_mesh(radius=0.5e-3, n=12, m=8, inner_fraction=0.45, bulge=0.6):
     n : int
         Elements along each edge of the inner cube (≥ 1).
     m : int
-        Elements across the radial shell (≥ 1).
+        Elements across the radial shell (≥ 1); n³ + 3n²m ≤ :data:`MAX_ELEMENTS`.
     inner_fraction : float
         Half-size of the inner cube over R, in (0, 1/√3).
     bulge : float
@@ -198,8 +205,14 @@ def octant_mesh(radius=0.5e-3, n=12, m=8, inner_fraction=0.45, bulge=0.6):
         n³ + 3n²m elements and (n+1)³ + m(3(n+1)² − 3(n+1) + 1) nodes.
     """
     radius = checks.positive("radius", radius)
-    n = checks.integer("n", n, low=1, high=400)
-    m = checks.integer("m", m, low=1, high=400)
+    n = checks.integer("n", n, low=1)
+    m = checks.integer("m", m, low=1)
+    elements = n**3 + 3 * n**2 * m
+    if elements > MAX_ELEMENTS:
+        raise ValueError(
+            f"octant_mesh(n={n}, m={m}) would have {elements:,} elements; at most {MAX_ELEMENTS:,} are "
+            f"supported (a simulation needs about {BYTES_PER_ELEMENT / 1e3:.0f} kB per element: "
+            f"{elements * BYTES_PER_ELEMENT / 1e9:,.0f} GB); lower n or m")
     inner_fraction = checks.in_range("inner_fraction", inner_fraction, 0.0, 1.0 / math.sqrt(3.0))
     bulge = checks.in_range("bulge", bulge, 0.0, 1.0, low_open=False)
 

@@ -16,7 +16,7 @@ lateral walls held at first contact (they touch the particle from the start)::
 
 :meth:`Scene.run` writes a run directory (``densecontact.io``): ``run.json`` (every parameter),
 ``history.csv`` appended row by row (a killed run leaves a valid prefix), ``history.npz``,
-``checkpoint.npz`` written atomically every ``checkpoint_interval`` seconds, ``outcome.json``
+``checkpoint.npz`` written atomically every ``checkpoint_interval`` seconds and on Ctrl-C, ``outcome.json``
 (status, wall time, steps, the quality warnings of :mod:`fem_reference.quality`), and with ``frames`` > 0 ``frames/*.vtu`` + ``frames.pvd``
 (:mod:`fem_reference.fields`). ``run(out, resume=True)`` continues from the last checkpoint and
 gives the same history, bit for bit, as an uninterrupted run.
@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from densecontact import checks, io
+from densecontact.interrupt import deferred_interrupt
 from densecontact.progress import progress_bar
 
 from .fields import FrameWriter
@@ -209,8 +210,10 @@ class Scene:
     @classmethod
     def from_run(cls, directory):
         """The scene recorded in ``directory/run.json``, and the run options (``frames``) as a dict."""
-        record = io.read_run_json(directory)["parameters"]
-        return cls.from_parameters(record["scene"]), record["options"]
+        record = io.existing_run(directory, "fem_reference")
+        if record is None:
+            raise ValueError(f"there is no fem_reference run to resume in {str(directory)!r} (no run.json)")
+        return cls.from_parameters(record["parameters"]["scene"]), record["parameters"]["options"]
 
     def simulation(self):
         """A fresh :class:`Simulation` of the scene."""
@@ -236,21 +239,24 @@ class Scene:
         progress : bool, optional
             Progress bar (default: :func:`densecontact.progress.progress_enabled`).
         checkpoint_interval : float
-            Wall-clock seconds between checkpoints (> 0).
+            Wall-clock seconds between checkpoints (>= 0; 0 writes one at every history row). Ctrl-C
+            or SIGTERM also writes one, then raises ``RunInterrupted`` (``resume=True`` continues).
 
         Raises
         ------
         DivergenceError
             When the simulation detects divergence; the history so far is kept.
+        RunInterrupted
+            On Ctrl-C or SIGTERM with ``out`` given, after writing a checkpoint.
         """
         frames = checks.integer("frames", frames, low=0, high=self.outputs + 1)
-        checkpoint_interval = checks.positive("checkpoint_interval", checkpoint_interval)
+        checkpoint_interval = checks.non_negative("checkpoint_interval", checkpoint_interval)
         if out is None:
             if resume:
                 raise ValueError("resume=True needs the run directory out")
             with tempfile.TemporaryDirectory(prefix="fem_reference-") as directory:
-                return _Run(self, Path(directory), frames, False, checkpoint_interval).execute(progress)
-        return _Run(self, Path(out), frames, resume, checkpoint_interval).execute(progress)
+                return _Run(self, Path(directory), frames, False, checkpoint_interval).execute(progress, False)
+        return _Run(self, io.run_directory(out), frames, resume, checkpoint_interval).execute(progress)
 
 
 def hydrostatic(material, mesh, to=0.78, **options):
@@ -286,6 +292,7 @@ class _Run:
         if resume:
             self._resume(record)
         else:
+            io.existing_run(directory, "fem_reference")  # refuses another package's run
             if (directory / "history.csv").exists():
                 raise ValueError(f"out={str(directory)!r} already holds a run; resume it or pick a new directory")
             io.write_run_json(directory, f"fem_reference.{scene.kind}", record)
@@ -296,9 +303,14 @@ class _Run:
             self.next_output = 1
 
     def _resume(self, record):
-        saved = io.read_run_json(self.directory)["parameters"]
+        existing = io.existing_run(self.directory, "fem_reference")
+        if existing is None:
+            raise ValueError(f"there is no run to resume in {str(self.directory)!r} (no run.json)")
+        saved = existing["parameters"]
         if saved != record:
-            raise ValueError(f"cannot resume {self.directory}: its run.json describes another scene or options")
+            differing = "; ".join(io.differences(saved, record)[:6]) or "its record"
+            raise ValueError(f"cannot resume {self.directory}: its run.json describes another scene or options "
+                             f"({differing})")
         self.history = io.History(self.directory, COLUMNS, resume=True)
         if not self.checkpoint_path.exists():  # killed before the first checkpoint: start over
             self.history.truncate(0)
@@ -315,13 +327,14 @@ class _Run:
         self.elapsed = float(state["elapsed"])
         self.frames = FrameWriter(self.directory, state["frame_times"]) if self.frame_rows else None
 
-    def execute(self, progress):
+    def execute(self, progress, interruptible=True):
         scene, sim = self.scene, self.sim
         end = scene.walls.duration
         bar = progress_bar(scene.outputs, f"fem_reference {scene.kind}", unit="output", enabled=progress)
         bar.update(self.next_output - 1)
         started = last_checkpoint = wall_clock.perf_counter()
         status, flagged = "interrupted", []
+        interrupt = deferred_interrupt(interruptible).install()  # Ctrl-C: checkpoint, RunInterrupted
         try:
             while self.next_output <= scene.outputs:
                 target = end * self.next_output / scene.outputs
@@ -337,6 +350,9 @@ class _Run:
                 if now - last_checkpoint >= self.checkpoint_interval:
                     self._checkpoint(self.elapsed + now - started)
                     last_checkpoint = now
+                interrupt.stop_if_requested(
+                    lambda: self._checkpoint(self.elapsed + wall_clock.perf_counter() - started),
+                    self.directory, sim.step)
             status = "finished"
             self._checkpoint(self.elapsed + wall_clock.perf_counter() - started)
             flagged = quality_warnings(self.history.as_arrays())
@@ -344,6 +360,7 @@ class _Run:
             status = f"failed: {error}"
             raise
         finally:
+            interrupt.restore()
             bar.close()
             self.history.save()
             io.atomic_write_json(self.directory / "outcome.json", {

@@ -319,6 +319,9 @@ class Simulation:
 
     def load_state(self, state):
         """Continue from a :meth:`state` of a simulation of the same mesh, material and walls."""
+        missing = [name for name in self.state() if name not in state]
+        if missing:
+            raise ValueError(f"state must hold every entry of Simulation.state(); missing {missing}")
         for name, target in (
             ("displacement", self.displacement), ("velocity", self.velocity),
             ("contact", self.contact), ("plastic_metric", self.solid.state.plastic_metric),

@@ -138,9 +138,7 @@ def test_cli_runs_a_triaxial_scene_and_resumes_it(tmp_path, capsys):
     assert main(["--resume", str(out)]) == 0  # a finished run resumes to itself
     assert io.read_history(out)["force_x"].tolist() == h["force_x"].tolist()
     assert "done: 13 rows" in capsys.readouterr().out
-    with pytest.raises(SystemExit) as stop:
-        main(["triaxial", "--rates", "1,2", "--nu", "0.3", "--out", str(tmp_path / "bad")])
-    assert stop.value.code == 2
+    assert main(["triaxial", "--rates", "1,2", "--nu", "0.3", "--out", str(tmp_path / "bad")]) == 2
 
 
 def test_frames_carry_the_element_fields(tmp_path):
