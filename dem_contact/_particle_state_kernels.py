@@ -92,8 +92,11 @@ def reference_coverage(table, phi):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def strain_measures(normals, distances, count, radius, strain):
+def strain_measures(normals, distances, count, radius, areas, strain):
     """Cell strain E fitted to the contacts, n_j . E . n_j = ln(R_p0 / r_j) in least squares (M-48).
+
+    Only planes in contact (``areas`` > 0) count: a listed neighbour the particle does not touch
+    says nothing about how it was deformed.
 
     Fills ``strain`` with (E_xx, E_yy, E_zz, E_xy, E_xz, E_yz) and returns (eps_v = tr E,
     eps_eq = sqrt(2/3 e:e) of the deviator e). The 6x6 normal equations carry a Tikhonov term of
@@ -103,6 +106,8 @@ def strain_measures(normals, distances, count, radius, strain):
     rhs = np.zeros(6)
     row = np.empty(6)
     for j in range(count):
+        if areas[j] <= 0.0:
+            continue
         nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
         row[0], row[1], row[2] = nx * nx, ny * ny, nz * nz
         row[3], row[4], row[5] = 2.0 * nx * ny, 2.0 * nx * nz, 2.0 * ny * nz
@@ -187,14 +192,14 @@ def _facet_stress(normals, j, strain, mean, deviator_scale):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def cell_stress(params, normals, distances, count, radius, porosity, strain):
+def cell_stress(params, normals, distances, count, radius, porosity, areas, strain):
     """(Sigma_m / sigma_y, deviator scale / sigma_y) of the porous cell (M-48, M-49); ``strain`` filled.
 
     Y = beta sigma_y, f = phi / phi_0 (phi_0 = 1 - D_0); zero where the cell does not compact
     (eps_v <= 0) or is looser than its reference (f >= 1). The facet stress is
     Sigma_m + scale (n . e . n) with scale = (2/3) Sigma_eq / eps_eq.
     """
-    volumetric, equivalent = strain_measures(normals, distances, count, radius, strain)
+    volumetric, equivalent = strain_measures(normals, distances, count, radius, areas, strain)
     f = max(porosity, 1e-300) / math.exp(params[LOG_REFERENCE])
     if volumetric <= 0.0 or f >= 1.0:
         return 0.0, 0.0
@@ -264,7 +269,7 @@ def state_forces(params, table, normals, distances, count, radius, req, guess, c
             break
         reach = TOUCH_MARGIN * free if free < math.inf else 2.0 * reach
     porosity = 1.0 if open_cell else 1.0 - volume / cell_volume
-    mean, scale = cell_stress(params, normals, distances, count, radius, porosity, strain)
+    mean, scale = cell_stress(params, normals, distances, count, radius, porosity, areas, strain)
     coverage = reference_coverage(table, porosity)
     for j in range(count):
         forces[j] = 0.0
@@ -305,7 +310,7 @@ def _dense_forces(params, normals, distances, count, radius, cell_volume, facet_
     epsilon = params[SWITCH_POROSITY]
     J = max((1.0 - epsilon) * cell_volume / (4.0 * math.pi * radius**3 / 3.0), FLOOR_VOLUME_RATIO)
     pressure = cauchy_pressure(int(params[VOLUMETRIC]), params[BULK_RATIO], J)
-    mean, scale = cell_stress(params, normals, distances, count, radius, epsilon, strain)
+    mean, scale = cell_stress(params, normals, distances, count, radius, epsilon, facet_areas, strain)
     for j in range(count):
         deviator = _facet_stress(normals, j, strain, 0.0, scale) if mean > 0.0 else 0.0
         forces[j] = sigma * (1.0 - epsilon) * facet_areas[j] * max(pressure + deviator, 0.0)

@@ -241,10 +241,13 @@ class ParticleStateLaw:
 
 # -- numpy twins of the kernels (docs/model.md §9.5), for the tests -------------------------------
 
-def strain_measures(normals, distances, radius):
-    """Twin of the kernel: E (3, 3) fitted to n . E . n = ln(R_p0 / r) in least squares (M-48),
-    eps_v = tr E and eps_eq = sqrt(2/3 e:e); unconstrained directions at their minimum norm."""
+def strain_measures(normals, distances, radius, areas=None):
+    """Twin of the kernel: E (3, 3) fitted to n . E . n = ln(R_p0 / r) in least squares (M-48) over
+    the planes in contact (``areas`` > 0; all if None), eps_v = tr E and eps_eq = sqrt(2/3 e:e);
+    unconstrained directions at their minimum norm."""
     normals, distances = np.asarray(normals, float), np.asarray(distances, float)
+    if areas is not None:
+        normals, distances = normals[np.asarray(areas) > 0], distances[np.asarray(areas) > 0]
     rows = np.column_stack([normals[:, 0] ** 2, normals[:, 1] ** 2, normals[:, 2] ** 2, 2 * normals[:, 0] * normals[:, 1],
                             2 * normals[:, 0] * normals[:, 2], 2 * normals[:, 1] * normals[:, 2]])
     e = np.linalg.lstsq(rows, np.log(radius / distances), rcond=1e-9)[0]
@@ -276,9 +279,11 @@ def twin_side_forces(law, normals, distances, req, radius):
     facet = np.array([cell_geometry._polygon_area(p) for p in polygons])
     cell = np.inf if open_cell else float(np.sum(distances * facet) / 3.0)
     epsilon, sigma = law.full_density_porosity, law.yield_stress
-    tensor, volumetric, equivalent = strain_measures(normals, distances, radius)
-    deviator = tensor - volumetric / 3.0 * np.eye(3)
-    normal_strain = np.einsum("ki,ij,kj->k", normals, deviator, normals)
+
+    def strains(areas):
+        tensor, volumetric, equivalent = strain_measures(normals, distances, radius, areas)
+        deviator = tensor - volumetric / 3.0 * np.eye(3)
+        return volumetric, equivalent, np.einsum("ki,ij,kj->k", normals, deviator, normals)
 
     def stress(porosity):
         f = porosity / (1.0 - law.onset_density)
@@ -288,6 +293,7 @@ def twin_side_forces(law, normals, distances, req, radius):
         return law.beta * mean, law.beta * (2.0 / 3.0 * eq / equivalent if equivalent > 0 else 0.0)
 
     if cell * (1.0 - epsilon) <= volume:
+        volumetric, equivalent, normal_strain = strains(facet)
         J = max((1.0 - epsilon) * cell / (4.0 * np.pi * radius**3 / 3.0), 0.5)
         mean, scale = stress(epsilon)
         pressure = bulk.cauchy_pressure(J, law.bulk_modulus, law.volumetric) / sigma
@@ -295,6 +301,7 @@ def twin_side_forces(law, normals, distances, req, radius):
         return sigma * (1.0 - epsilon) * facet * np.maximum(pressure + dev, 0.0), facet, np.inf, 0.0
     free, state = cell_geometry.free_radius(normals, distances, volume)
     areas = state["areas"]
+    volumetric, equivalent, normal_strain = strains(areas)
     porosity = 1.0 if open_cell else 1.0 - volume / cell
     mean, scale = stress(porosity)
     coverage = _twin_reference_coverage(law, porosity)

@@ -32,6 +32,7 @@ LAW_CLASSES = {
     "storakers": "StorakersLaw",
     "truncated_geometry": "TruncatedGeometryLaw",
     "frenning": "FrenningLaw",
+    "particle_state": "ParticleStateLaw",
 }
 
 

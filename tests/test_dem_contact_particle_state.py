@@ -117,11 +117,15 @@ def test_strain_measure_recovers_a_known_strain_and_its_invariants():
     tensor, volumetric, equivalent = strain_measures(normals, distances, RADIUS)
     np.testing.assert_allclose(tensor, strain, atol=1e-12)
     out = np.empty(6)
-    kv, ke = kernels.strain_measures(normals, distances, normals.shape[0], RADIUS, out)
+    kv, ke = kernels.strain_measures(normals, distances, normals.shape[0], RADIUS, np.ones(12), out)
     assert (kv, ke) == pytest.approx((volumetric, equivalent), rel=1e-9)
     np.testing.assert_allclose(out, [0.10, 0.04, 0.03, 0.02, -0.01, 0.0], atol=1e-10)
     box = strain_measures(*box_planes(RADIUS * np.array([0.8, 1.0, 1.0])), RADIUS)  # the closed die
     assert box[1] == pytest.approx(np.log(1 / 0.8)) and box[2] == pytest.approx(2 / 3 * np.log(1 / 0.8))
+    far = np.zeros(12)
+    far[:6] = 1.0  # planes out of contact do not count
+    assert strain_measures(normals, distances, RADIUS, far)[1] == pytest.approx(
+        strain_measures(normals[:6], distances[:6], RADIUS)[1])
 
 
 @pytest.mark.parametrize("walls", [(0.9, 0.9, 0.9), (0.7, 1.0, 1.0), (0.8, 0.9, 0.95), (0.62, 0.81, 1.0),
