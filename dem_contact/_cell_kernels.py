@@ -23,8 +23,9 @@ MAX_PLANES = 64
 MAX_VERTICES = 4 + MAX_PLANES + 6
 """Most vertices of one facet: the start square, one per clipping plane, six cube faces."""
 _NEWTON_ITERATIONS = 100
-_TOLERANCE = 1e-14
-"""Relative size of the last Newton step of the free radius (its error is about the step squared)."""
+_TOLERANCE = 1e-12
+"""Newton stops when its next step is below this fraction of R (the error of R is then about the
+step squared over R, ~1e-24: R is exact to round-off)."""
 
 
 def work_arrays(planes=MAX_PLANES):
@@ -253,11 +254,9 @@ def free_radius(polygons, counts, inner, distances, count, volume, guess, areas,
             if not (low <= trial <= high):
                 trial = 0.5 * (low + high) if high < math.inf else 2.0 * radius
         if abs(trial - radius) <= _TOLERANCE * radius:
-            radius = trial
-            break
+            return radius  # its areas and solid angles are filled; the step left is below the tolerance
         radius = trial
         value, slope = clipped_volume(polygons, counts, inner, distances, count, radius, areas, omegas)
-    clipped_volume(polygons, counts, inner, distances, count, radius, areas, omegas)
     return radius
 
 

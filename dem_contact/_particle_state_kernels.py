@@ -46,10 +46,10 @@ _ITERATIONS = 200
 def work_arrays(planes):
     """Work arrays of :func:`side_forces`/:func:`solve_cell` for up to ``planes`` planes: the cell
     kernels' ``polygons``, ``counts``, ``scratch``, ``bases``, ``inner``, then ``areas``, ``omegas``,
-    ``facet_areas`` (planes,) and ``strain`` (6,)."""
+    ``facet_areas`` (planes,) and ``strain`` (54,: the cell strain and its work space)."""
     return (np.empty((planes, cell.MAX_VERTICES, 2)), np.zeros(planes, np.int64), np.empty((cell.MAX_VERTICES, 2)),
             np.empty((planes, 2, 3)), np.zeros(planes), np.empty(planes), np.empty(planes), np.empty(planes),
-            np.empty(6))
+            np.empty(54))
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -98,49 +98,53 @@ def strain_measures(normals, distances, count, radius, areas, strain):
     Only planes in contact (``areas`` > 0) count: a listed neighbour the particle does not touch
     says nothing about how it was deformed.
 
-    Fills ``strain`` with (E_xx, E_yy, E_zz, E_xy, E_xz, E_yz) and returns (eps_v = tr E,
-    eps_eq = sqrt(2/3 e:e) of the deviator e). The 6x6 normal equations carry a Tikhonov term of
-    1e-10 of their mean diagonal, so that directions no contact constrains stay at zero.
+    Fills ``strain[:6]`` with (E_xx, E_yy, E_zz, E_xy, E_xz, E_yz) and returns (eps_v = tr E,
+    eps_eq = sqrt(2/3 e:e) of the deviator e); ``strain`` (54,) also holds the work space of the
+    6x6 normal equations, which carry a Tikhonov term of 1e-10 of their mean diagonal, so that
+    directions no contact constrains stay at zero.
     """
-    matrix = np.zeros((6, 6))
-    rhs = np.zeros(6)
-    row = np.empty(6)
+    # the normal equations live in ``strain`` behind the result: matrix [6:42], rhs [42:48], row [48:54]
+    for a in range(6, 48):
+        strain[a] = 0.0
     for j in range(count):
         if areas[j] <= 0.0:
             continue
         nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
-        row[0], row[1], row[2] = nx * nx, ny * ny, nz * nz
-        row[3], row[4], row[5] = 2.0 * nx * ny, 2.0 * nx * nz, 2.0 * ny * nz
+        strain[48], strain[49], strain[50] = nx * nx, ny * ny, nz * nz
+        strain[51], strain[52], strain[53] = 2.0 * nx * ny, 2.0 * nx * nz, 2.0 * ny * nz
         e = math.log(radius / distances[j])
         for a in range(6):
-            rhs[a] += row[a] * e
-            for b in range(6):
-                matrix[a, b] += row[a] * row[b]
+            strain[42 + a] += strain[48 + a] * e
+            for b in range(a, 6):
+                strain[6 + 6 * a + b] += strain[48 + a] * strain[48 + b]
+    for a in range(6):
+        for b in range(a):
+            strain[6 + 6 * a + b] = strain[6 + 6 * b + a]
     diagonal = 0.0
     for a in range(6):
-        diagonal += matrix[a, a]
+        diagonal += strain[6 + 7 * a]
     for a in range(6):
-        matrix[a, a] += 1e-10 * diagonal / 6.0 + 1e-300
+        strain[6 + 7 * a] += 1e-10 * diagonal / 6.0 + 1e-300
     # Gaussian elimination with partial pivoting (6 x 6)
     for c in range(6):
         pivot = c
         for r in range(c + 1, 6):
-            if abs(matrix[r, c]) > abs(matrix[pivot, c]):
+            if abs(strain[6 + 6 * r + c]) > abs(strain[6 + 6 * pivot + c]):
                 pivot = r
         if pivot != c:
             for b in range(6):
-                matrix[c, b], matrix[pivot, b] = matrix[pivot, b], matrix[c, b]
-            rhs[c], rhs[pivot] = rhs[pivot], rhs[c]
+                strain[6 + 6 * c + b], strain[6 + 6 * pivot + b] = strain[6 + 6 * pivot + b], strain[6 + 6 * c + b]
+            strain[42 + c], strain[42 + pivot] = strain[42 + pivot], strain[42 + c]
         for r in range(c + 1, 6):
-            factor = matrix[r, c] / matrix[c, c]
+            factor = strain[6 + 6 * r + c] / strain[6 + 7 * c]
             for b in range(c, 6):
-                matrix[r, b] -= factor * matrix[c, b]
-            rhs[r] -= factor * rhs[c]
+                strain[6 + 6 * r + b] -= factor * strain[6 + 6 * c + b]
+            strain[42 + r] -= factor * strain[42 + c]
     for c in range(5, -1, -1):
-        value = rhs[c]
+        value = strain[42 + c]
         for b in range(c + 1, 6):
-            value -= matrix[c, b] * strain[b]
-        strain[c] = value / matrix[c, c]
+            value -= strain[6 + 6 * c + b] * strain[b]
+        strain[c] = value / strain[6 + 7 * c]
     volumetric = strain[0] + strain[1] + strain[2]
     mean = volumetric / 3.0
     dxx, dyy, dzz = strain[0] - mean, strain[1] - mean, strain[2] - mean

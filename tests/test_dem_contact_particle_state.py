@@ -116,10 +116,10 @@ def test_strain_measure_recovers_a_known_strain_and_its_invariants():
     distances = RADIUS * np.exp(-np.einsum("ki,ij,kj->k", normals, strain, normals))
     tensor, volumetric, equivalent = strain_measures(normals, distances, RADIUS)
     np.testing.assert_allclose(tensor, strain, atol=1e-12)
-    out = np.empty(6)
+    out = np.empty(54)  # the strain and the work space of its normal equations
     kv, ke = kernels.strain_measures(normals, distances, normals.shape[0], RADIUS, np.ones(12), out)
     assert (kv, ke) == pytest.approx((volumetric, equivalent), rel=1e-9)
-    np.testing.assert_allclose(out, [0.10, 0.04, 0.03, 0.02, -0.01, 0.0], atol=1e-10)
+    np.testing.assert_allclose(out[:6], [0.10, 0.04, 0.03, 0.02, -0.01, 0.0], atol=1e-10)
     box = strain_measures(*box_planes(RADIUS * np.array([0.8, 1.0, 1.0])), RADIUS)  # the closed die
     assert box[1] == pytest.approx(np.log(1 / 0.8)) and box[2] == pytest.approx(2 / 3 * np.log(1 / 0.8))
     far = np.zeros(12)
