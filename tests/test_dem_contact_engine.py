@@ -7,6 +7,7 @@ import pytest
 from dem_contact import (
     FrenningLaw,
     HertzLaw,
+    ParticleStateLaw,
     StorakersLaw,
     ThorntonNingLaw,
     TruncatedGeometryLaw,
@@ -276,7 +277,9 @@ def test_law_flags_and_names():
     assert PARTICLE.uses_equivalent_radius and PARTICLE_TABULATED.uses_equivalent_radius
     assert not FRENNING.uses_equivalent_radius
     assert ThorntonNingLaw(E, NU, SIGMA, RADIUS).has_history and not FRENNING.has_history
-    names = {law.name for law in STATELESS} | {PARTICLE.name, PARTICLE_TABULATED.name}
+    state = ParticleStateLaw(E, NU, SIGMA, RADIUS)
+    assert state.uses_equivalent_radius and not state.has_history and state.law_id == engine.PARTICLE_STATE
+    names = {law.name for law in STATELESS} | {PARTICLE.name, PARTICLE_TABULATED.name, state.name}
     assert names == set(engine.LAW_NAMES.values())
 
 

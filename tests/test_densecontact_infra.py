@@ -150,7 +150,7 @@ def test_unreadable_npz_files_raise_a_value_error_naming_them(tmp_path):
 
 @pytest.mark.parametrize("error, status, kind", [
     (ValueError("x must be in (0, 1), got 2"), 2, "error"),
-    (PermissionError(13, "Permission denied", "/root/x"), 1, "error"),
+    (PermissionError(13, "Permission denied", "runs/locked/x"), 1, "error"),
     (DivergenceError("non-finite force", step=3), 3, "diverged"),
     (RunLimitError("stage 1 did not reach its target"), 4, "stopped"),
     (RunInterrupted("runs/a", signal.SIGINT, step=7), 130, "interrupted"),
