@@ -28,7 +28,7 @@ from .quality import QualityWarning, force_smoothness, quality_warnings
 from .scenes import COLUMN_DOCS, COLUMNS, Scene, hydrostatic, triaxial
 from .surface import ContactSurface, outer_faces
 from .fields import FrameWriter, element_fields
-from .walls import WallSchedule
+from .walls import PlaneWall, WallSchedule, WallSet
 
 __all__ = [
     "COLUMNS",
@@ -41,6 +41,7 @@ __all__ = [
     "MaterialState",
     "OctantMesh",
     "Output",
+    "PlaneWall",
     "QualityWarning",
     "RunResult",
     "Scene",
@@ -48,6 +49,7 @@ __all__ = [
     "Solid",
     "VOLUMETRIC_FUNCTIONS",
     "WallSchedule",
+    "WallSet",
     "element_fields",
     "force_smoothness",
     "hexahedron_volumes",

@@ -1,10 +1,11 @@
-"""Explicit quasi-static simulation of a meshed particle between three rigid walls.
+"""Explicit quasi-static simulation of a meshed particle between rigid plane walls.
 
 ``Simulation(mesh, material, walls)`` builds the solid (one-point hexahedra, lumped masses), puts
 rollers on the symmetry planes x = 0, y = 0, z = 0 (every node whose coordinate there is exactly
-zero) and drives the rigid frictionless walls x = w_x(t), y = w_y(t), z = w_z(t) along a
-:class:`~fem_reference.walls.WallSchedule` by a kinematic node-to-plane constraint with automatic
-release (fem.md §3). :meth:`Simulation.run` integrates to the end of the schedule and returns a
+zero) and drives rigid frictionless plane walls n_k·x = d_k(t) — the three walls x = w_x(t),
+y = w_y(t), z = w_z(t) of a :class:`~fem_reference.walls.WallSchedule`, or any
+:class:`~fem_reference.walls.PlaneWall` each on its own schedule — by a kinematic node-to-plane
+constraint with automatic release (fem.md §3; ``_solver_kernels``). :meth:`Simulation.run` integrates to the end of the schedule and returns a
 :class:`RunResult`; :meth:`Simulation.advance` runs a given number of steps, so a caller can write
 histories and checkpoints between chunks (:meth:`Simulation.save`, :meth:`Simulation.load`).
 
@@ -30,7 +31,7 @@ from densecontact.progress import progress_bar
 from . import _geometry_kernels as geometry
 from . import _solver_kernels as kernels
 from .element import Solid
-from .walls import WallSchedule
+from .walls import WallSet
 
 # A run whose energies exceed the energy put in by this factor is unstable.
 _ENERGY_GROWTH_LIMIT = 1.5
@@ -46,10 +47,12 @@ class Output:
     ----------
     step, time, time_step : int, float, float
         Index of the force evaluation, its time [s] and the step size used after it [s].
-    wall_position, wall_force, symmetry_reaction : ndarray (3,)
-        Wall positions [m]; −Σ internal force over the nodes in contact with each wall [N]
-        (compressive > 0); reaction of the symmetry planes x = 0, y = 0, z = 0 [N] (compressive > 0).
-    contact_nodes : ndarray (3,)
+    wall_position, wall_force : ndarray (n_walls,)
+        Wall distances d_k [m]; the share of the internal force of the nodes each wall holds
+        (−Σ f_int·n over its nodes where a node touches one wall) [N], compressive > 0.
+    symmetry_reaction : ndarray (3,)
+        Reaction of the symmetry planes x = 0, y = 0, z = 0 [N] (compressive > 0).
+    contact_nodes : ndarray (n_walls,)
         Number of nodes in contact with each wall.
     volume : float
         Exact volume of the deformed mesh [m³].
@@ -125,8 +128,9 @@ class Simulation:
         The body; nodes with a coordinate exactly 0 get a roller on that symmetry plane.
     material : Material
         Its material.
-    walls : WallSchedule
-        Wall motion. Every wall must start at or beyond the body (no initial penetration).
+    walls : WallSchedule, WallSet or sequence of PlaneWall
+        The walls and their motion (a WallSchedule: the axis walls x, y, z). Every wall must start
+        at or beyond the body (no initial penetration).
     stabilisation : {"gamma", "h"}
         Hourglass stabilisation vectors: Flanagan–Belytschko γ (default; passes the patch test) or
         Reese's h (the paper's variant).
@@ -141,30 +145,30 @@ class Simulation:
     ----------
     displacement, velocity : ndarray (n_nodes, 3)
         u^n and v^(n−½) [m, m/s], in place; a caller may read them between chunks.
-    contact : ndarray (n_nodes, 3) of int8
-        1 where a node is held by the wall normal to that axis in the last step (for contact areas).
+    contact : ndarray (n_nodes, n_walls) of int8
+        1 where wall k holds a node in the last step (for contact areas).
     solid : Solid
         Mesh, material, element data and the plastic state (``solid.state``).
-    walls : WallSchedule
-        May be replaced between chunks (e.g. to stop a wall at first contact); the time runs on.
+    walls : WallSet
+        May be replaced between chunks (e.g. to stop a wall at first contact) by anything the
+        ``walls`` parameter takes, with as many walls; the time runs on.
     """
 
     def __init__(
         self, mesh, material, walls, stabilisation="gamma", time_step_safety=0.85,
         initial_velocity=None, hourglass_scale=1.0,
     ):
-        if not isinstance(walls, WallSchedule):
-            raise ValueError(f"walls must be a WallSchedule, got {type(walls).__name__}")
+        walls = WallSet.of(walls)
         self.time_step_safety = checks.in_range(
             "time_step_safety", time_step_safety, 0.0, 1.0, high_open=False
         )
         self.solid = Solid(mesh, material, stabilisation, hourglass_scale)
-        self.mesh, self.material, self.walls = mesh, material, walls
-        reach = mesh.points.max(axis=0)
+        self.mesh, self.material = mesh, material
+        reach = walls.reach(mesh.points)
         if np.any(walls.start < reach * (1.0 - 1e-12)):
             raise ValueError(
-                f"walls.start must be ≥ the body's extent {reach.tolist()} (no initial penetration), "
-                f"got {walls.start.tolist()}"
+                f"walls.start must be ≥ the body's extent {reach.tolist()} along each wall normal "
+                f"(no initial penetration), got {walls.start.tolist()}"
             )
         speed_limit = 0.1 * material.shear_wave_speed
         if walls.max_speed() > speed_limit:
@@ -182,7 +186,8 @@ class Simulation:
                 raise ValueError("initial_velocity must be zero on the roller dofs of the symmetry planes")
             self.velocity[:] = velocity
         self.initial_kinetic_energy = 0.5 * float(self.masses @ (self.velocity**2).sum(axis=1))
-        self.contact = np.zeros(mesh.points.shape, dtype=np.int8)
+        self.contact = np.zeros((mesh.n_nodes, len(walls)), dtype=np.int8)
+        self.walls = walls
         self.step = 0
         self.clock = np.zeros(3)  # [time, Δt, Δt of the previous step]
         self.work = np.zeros(3)  # [W_ext, W_int, damping dissipation]
@@ -192,6 +197,20 @@ class Simulation:
         self._energy_floor = 1e-12 * material.shear_modulus * mesh.volume()
         extent = float(np.ptp(mesh.points, axis=0).max())  # the radius, for an octant
         self.fundamental_frequency = 2.0 * math.pi / material.fundamental_period(extent)
+
+    @property
+    def walls(self):
+        return self._walls
+
+    @walls.setter
+    def walls(self, walls):
+        walls = WallSet.of(walls)
+        if len(walls) != self.contact.shape[1]:
+            raise ValueError(f"walls must keep the simulation's {self.contact.shape[1]} walls, got {len(walls)}")
+        self._walls = walls
+        self._wall_arrays = (
+            walls.normals, walls.axes, int(np.count_nonzero(walls.axes < 0)), *walls.kernel_arrays(),
+        )
 
     @property
     def time(self):
@@ -271,7 +290,7 @@ class Simulation:
             self.displacement, self.velocity, self.contact, self.masses, self.fixed,
             self.solid.node_offsets, self.solid.node_slots, *self.solid.kernel_arguments(),
             self.solid.element_forces, self.solid.element_energies,
-            *self.walls.kernel_arrays(),
+            *self._wall_arrays,
             self.totals, self.work,
         )
 
@@ -345,14 +364,19 @@ class Simulation:
         time = self.time - self.clock[2]
         energies = self.solid.element_energies.sum(axis=0)
         t = self.totals
+        force, count, reaction = np.empty(len(self.walls)), np.empty(len(self.walls)), np.empty(3)
+        kernels.wall_totals(
+            self.solid.element_forces.reshape(-1, 3), self.solid.node_offsets, self.solid.node_slots,
+            self.fixed, self.contact, self.walls.normals, self.walls.axes, force, reaction, count,
+        )
         return Output(
             step=self.step - 1,
             time=time,
             time_step=dt,
             wall_position=self.walls.position(time),
-            wall_force=t[kernels.WALL_FORCE:kernels.WALL_FORCE + 3].copy(),
-            symmetry_reaction=t[kernels.REACTION:kernels.REACTION + 3].copy(),
-            contact_nodes=t[kernels.CONTACTS:kernels.CONTACTS + 3].copy(),
+            wall_force=force,
+            symmetry_reaction=reaction,
+            contact_nodes=count,
             volume=float(energies[2]),
             kinetic_energy=float(t[kernels.KINETIC_CROSS]),
             elastic_energy=float(energies[0]),

@@ -1,16 +1,16 @@
 """Contact areas on the rigid walls, from the deformed outer surface of the octant (fem.md §3).
 
 The outer surface is the set of element faces whose four nodes lie on the sphere |X| = R in the
-reference configuration. For wall k (the plane x_k = w_k) a node is in contact when the solver's
-kinematic constraint held it in the last step (``Simulation.contact[:, k]``). Two areas are measured
-in the current configuration, projected onto the wall plane:
+reference configuration. For wall k (the plane n_k·x = d_k; an axis wall x_k = w_k) a node is in
+contact when the solver's kinematic constraint held it in the last step (``Simulation.contact[:, k]``).
+Two areas are measured in the current configuration, projected onto the wall plane:
 
 - **nodal tributary area** A_trib = Σ_f A_f n_c,f / 4: each outer face f contributes a quarter of
   its projected area A_f per contact node (fem.md §3, item 1; equal to the face-fraction form);
 - **interpolated boundary** A_int: the contact region of a face whose nodes are partly in contact
   is the polygon through its contact nodes and one point on each mixed edge (contact node C, free
   node F). The point lies at the distance d = g_F / tan θ_F from F toward C (clipped to the edge),
-  with g_F = w_k − x_F,k the gap of F and θ_F the angle between the wall and the free surface at F
+  with g_F = d_k − n_k·x_F the gap of F and θ_F the angle between the wall and the free surface at F
   (mean normal of F's faces that have no contact node): the free surface continued straight from F
   meets the wall there. Where F has no such face the point is the edge midpoint. This places the
   contact boundary to within a fraction of an element (fem.md §3, item 3).
@@ -20,7 +20,8 @@ quarter disc: at n = 24 the interpolated area is 0.6–1.9 % high (the free surf
 from the boundary, so the straight continuation falls short) and the tributary area 0.7–1.4 % low,
 for w/R = 0.95 … 0.8 (``tests/test_fem_reference_scenes.py``).
 
-Both are the octant's areas; a full particle's face has 4×.
+Both are the octant's areas; a full particle's face has ``PlaneWall.multiplicity`` × (4× for an
+axis wall, 2× for a (1, 1, 0) wall, 1× for a (1, 1, 1) wall).
 """
 
 import numpy as np
@@ -39,7 +40,7 @@ def outer_faces(points, cells, radius, tolerance=1e-9):
 
 
 class ContactSurface:
-    """Measures the contact areas of the three walls on a deformed octant (module docstring).
+    """Measures the contact areas of plane walls on a deformed octant (module docstring).
 
     Parameters
     ----------
@@ -57,51 +58,66 @@ class ContactSurface:
         if len(self.faces) == 0:
             raise ValueError(f"the mesh has no faces on the sphere of radius {radius:g}")
 
-    def areas(self, displacement, contact, walls):
-        """(interpolated-boundary areas (3,), tributary areas (3,)) of the octant [m²].
+    def areas(self, displacement, contact, walls, normals=None):
+        """(interpolated-boundary areas (n_walls,), tributary areas (n_walls,)) of the octant [m²].
 
         Parameters
         ----------
         displacement : ndarray (n_nodes, 3)
             Current displacement [m].
-        contact : ndarray (n_nodes, 3) of int
-            1 where the wall normal to that axis holds the node.
-        walls : ndarray (3,)
-            Current wall positions [m].
+        contact : ndarray (n_nodes, n_walls) of int
+            1 where wall k holds the node.
+        walls : ndarray (n_walls,)
+            Current wall distances d_k [m].
+        normals : ndarray (n_walls, 3), optional
+            Unit wall normals (default: the axis walls x, y, z).
         """
+        normals = np.eye(3) if normals is None else np.asarray(normals, dtype=np.float64)
         x = self.points + displacement
         corners = x[self.faces]  # (f, 4, 3)
-        normals = np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1])
-        outward = np.einsum("fa,fa->f", normals, corners.mean(axis=1)) >= 0.0
-        normals[~outward] *= -1.0
-        interpolated, tributary = np.zeros(3), np.zeros(3)
-        for axis in range(3):
-            flags = contact[self.faces, axis] != 0  # (f, 4)
+        faces = np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1])
+        outward = np.einsum("fa,fa->f", faces, corners.mean(axis=1)) >= 0.0
+        faces[~outward] *= -1.0
+        interpolated, tributary = np.zeros(len(normals)), np.zeros(len(normals))
+        for k, normal in enumerate(normals):
+            flags = contact[self.faces, k] != 0  # (f, 4)
             count = flags.sum(axis=1)
-            plane = [a for a in range(3) if a != axis]
-            projected = 0.5 * np.abs(normals[:, axis])  # ½|d1 × d2|·e_k: projected face area
-            tributary[axis] = float(projected @ count) / 4.0
+            projected = 0.5 * np.abs(faces @ normal)  # ½|d1 × d2|·n: projected face area
+            tributary[k] = float(projected @ count) / 4.0
             full = count == 4
-            interpolated[axis] = float(projected[full].sum())
+            interpolated[k] = float(projected[full].sum())
             mixed = (count > 0) & ~full
             if mixed.any():
-                slopes = self._free_surface_cosines(normals, flags, axis, x.shape[0])
-                gaps = walls[axis] - x[:, axis]
-                interpolated[axis] += _mixed_face_area(
-                    self.faces[mixed], flags[mixed], x[:, plane], gaps, slopes
+                slopes = self._free_surface_cosines(faces, flags, normal, x.shape[0])
+                gaps = walls[k] - x @ normal
+                interpolated[k] += _mixed_face_area(
+                    self.faces[mixed], flags[mixed], x @ plane_basis(normal).T, gaps, slopes
                 )
         return interpolated, tributary
 
-    def _free_surface_cosines(self, normals, flags, axis, n_nodes):
-        """(cos θ, sin θ) per node of the free surface's mean normal against wall ``axis`` (NaN: none)."""
+    def _free_surface_cosines(self, faces, flags, normal, n_nodes):
+        """(cos θ, sin θ) per node of the free surface's mean normal against the wall normal (NaN: none)."""
         free = ~flags.any(axis=1)
         summed = np.zeros((n_nodes, 3))
         for corner in range(4):
-            np.add.at(summed, self.faces[free, corner], normals[free])
+            np.add.at(summed, self.faces[free, corner], faces[free])
         length = np.linalg.norm(summed, axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
-            cosine = np.abs(summed[:, axis]) / length
+            cosine = np.abs(summed @ normal) / length
         return cosine, np.sqrt(np.clip(1.0 - cosine**2, 0.0, 1.0))
+
+
+def plane_basis(normal):
+    """Two orthonormal vectors (2, 3) spanning the plane normal to the unit vector ``normal``; for
+    an axis normal e_k the other two axes in order (so that coordinates are copied exactly)."""
+    normal = np.asarray(normal, dtype=np.float64)
+    for k in range(3):
+        if normal[k] == 1.0:
+            return np.eye(3)[[a for a in range(3) if a != k]]
+    helper = np.eye(3)[int(np.argmin(np.abs(normal)))]
+    first = np.cross(normal, helper)
+    first /= np.linalg.norm(first)
+    return np.array([first, np.cross(normal, first)])
 
 
 def _mixed_face_area(faces, flags, planar, gaps, slopes):
