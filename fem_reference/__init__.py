@@ -18,6 +18,11 @@ write run directories with full-particle histories (``python -m fem_reference`` 
 
     history = hydrostatic(material, mesh, to=0.78).run(out="runs/h")
     print(history["relative_position_x"][-1], history["force_x"][-1])   # ρ, full-particle F [N]
+    history = lattice(material, mesh, kind="fcc", density=1.1).run(out="runs/fcc")
+    print(history["relative_position_110"][-1], history["force_110"][-1])  # walls 110, 101, 011
+
+Walls with any normal (:class:`PlaneWall`, each on its own :class:`WallSchedule`) make the dies
+of the cubic lattices (:mod:`fem_reference.lattices`).
 """
 
 from .element import ElementReference, Solid, hourglass_moduli
@@ -25,7 +30,8 @@ from .material import VOLUMETRIC_FUNCTIONS, Material, MaterialState, volumetric_
 from .mesh import HexMesh, OctantMesh, hexahedron_volumes, octant_mesh, scaled_jacobians
 from .solver import Output, RunResult, Simulation
 from .quality import QualityWarning, force_smoothness, quality_warnings
-from .scenes import COLUMN_DOCS, COLUMNS, Scene, hydrostatic, triaxial
+from .lattices import LATTICES, Lattice, octant_cell_volume
+from .scenes import COLUMN_DOCS, COLUMNS, Scene, column_docs, hydrostatic, lattice, triaxial
 from .surface import ContactSurface, outer_faces
 from .fields import FrameWriter, element_fields
 from .walls import PlaneWall, WallSchedule, WallSet
@@ -37,6 +43,8 @@ __all__ = [
     "FrameWriter",
     "ElementReference",
     "HexMesh",
+    "LATTICES",
+    "Lattice",
     "Material",
     "MaterialState",
     "OctantMesh",
@@ -50,11 +58,14 @@ __all__ = [
     "VOLUMETRIC_FUNCTIONS",
     "WallSchedule",
     "WallSet",
+    "column_docs",
     "element_fields",
     "force_smoothness",
     "hexahedron_volumes",
     "hydrostatic",
     "hourglass_moduli",
+    "lattice",
+    "octant_cell_volume",
     "octant_mesh",
     "outer_faces",
     "quality_warnings",

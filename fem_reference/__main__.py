@@ -2,11 +2,15 @@
 
     python -m fem_reference hydrostatic --nu 0.3 --yield-stress 100e6 --n 24 --m 16 --to 0.78 --out DIR
     python -m fem_reference triaxial --rates 1,0.5,0.5 --nu 0.3 --yield-stress 100e6 --out DIR
+    python -m fem_reference triaxial --rates 1,0,0/0,1,1 --to 0.78/0.78 --nu 0.3 --out DIR   # two stages
+    python -m fem_reference lattice --kind fcc --density 1.1 --nu 0.3 --yield-stress 100e6 --out DIR
     python -m fem_reference --resume DIR
 
 E = 10 GPa and R = 0.5 mm by default; m defaults to round(2n/3). Ctrl-C stops with a valid partial
 history; ``--resume DIR`` continues from the last checkpoint and gives the same history as an
-uninterrupted run. Columns: ``fem_reference.scenes.COLUMN_DOCS``.
+uninterrupted run. A triaxial path of several stages separates them by "/" (``--rates`` and ``--to``).
+A lattice scene ends at ``--to`` (ρ of the nearest-neighbour walls) or ``--density`` (nominal relative
+density, default 1.1033). Columns: ``fem_reference.scenes.COLUMN_DOCS``, ``Scene.column_docs()``.
 """
 
 import argparse
@@ -17,10 +21,11 @@ from densecontact import DivergenceError
 
 from .material import Material
 from .mesh import octant_mesh
-from .scenes import DEFAULT_DAMPING, DEFAULT_LOADING_PERIODS, DEFAULT_RAMP_PERIODS, Scene, hydrostatic, triaxial
+from .lattices import LATTICES
+from .scenes import DEFAULT_DAMPING, DEFAULT_LOADING_PERIODS, DEFAULT_RAMP_PERIODS, Scene, hydrostatic, lattice, triaxial
 
 
-def _scene_options(parser):
+def _scene_options(parser, axis_walls=True):
     parser.add_argument("--E", type=float, default=10e9, help="Young's modulus [Pa] (10e9)")
     parser.add_argument("--nu", type=float, required=True, help="Poisson's ratio")
     parser.add_argument("--yield-stress", type=float, default=None, help="σy [Pa] (omit: elastic)")
@@ -28,8 +33,9 @@ def _scene_options(parser):
     parser.add_argument("--radius", type=float, default=0.5e-3, help="R_p0 [m] (0.5e-3)")
     parser.add_argument("--n", type=int, default=24, help="inner-cube elements per edge (24)")
     parser.add_argument("--m", type=int, default=None, help="radial shell elements (round(2n/3))")
-    parser.add_argument("--to", type=float, default=0.78, help="final ρ = w/R_p0 of the fastest wall (0.78)")
-    parser.add_argument("--start", default="1,1,1", help="initial wall positions / R_p0, x,y,z (1,1,1)")
+    if axis_walls:
+        parser.add_argument("--to", default="0.78", help="final ρ = w/R_p0 of the fastest wall (0.78; per stage: a/b)")
+        parser.add_argument("--start", default="1,1,1", help="initial wall positions / R_p0, x,y,z (1,1,1)")
     parser.add_argument("--loading-periods", type=float, default=DEFAULT_LOADING_PERIODS,
                         help=f"loading time in fundamental periods T1 ({DEFAULT_LOADING_PERIODS:g})")
     parser.add_argument("--damping", type=float, default=DEFAULT_DAMPING,
@@ -52,8 +58,13 @@ def _parser():
     commands = parser.add_subparsers(dest="scene")
     _scene_options(commands.add_parser("hydrostatic", help="equal wall rates"))
     tri = commands.add_parser("triaxial", help="wall rates in a given ratio (1,0,0: closed die)")
-    tri.add_argument("--rates", required=True, help="relative wall rates x,y,z, e.g. 1,0.5,0.5")
+    tri.add_argument("--rates", required=True, help="relative wall rates x,y,z, e.g. 1,0.5,0.5 (stages: 1,0,0/0,1,1)")
     _scene_options(tri)
+    lat = commands.add_parser("lattice", help="isotropic compression in the Voronoi cell of a cubic lattice")
+    lat.add_argument("--kind", required=True, choices=tuple(LATTICES), help="lattice: bcc, fcc or sc")
+    lat.add_argument("--to", type=float, default=None, help="final ρ = d_nn/R_p0 of the nearest-neighbour walls")
+    lat.add_argument("--density", type=float, default=None, help="final nominal relative density (1.1033)")
+    _scene_options(lat, axis_walls=False)
     return parser
 
 
@@ -67,6 +78,19 @@ def _triple(name, text):
     return values
 
 
+def _stages(name, text, parse):
+    """One value of ``parse`` per "/"-separated stage of ``text``; a single stage unwrapped."""
+    values = [parse(name, part) for part in text.split("/")]
+    return values[0] if len(values) == 1 else values
+
+
+def _number(name, text):
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--{name} must be a number (stages separated by /), got {text!r}") from None
+
+
 def _build(args):
     material = Material(E=args.E, nu=args.nu, yield_stress=args.yield_stress, volumetric=args.volumetric)
     m = args.m if args.m is not None else max(1, round(2 * args.n / 3))
@@ -74,11 +98,15 @@ def _build(args):
     options = dict(
         loading_periods=args.loading_periods, damping=args.damping, hold_periods=args.hold_periods,
         outputs=args.outputs, stabilisation=args.stabilisation, time_step_safety=args.time_step_safety,
-        start=_triple("start", args.start), ramp_periods=args.ramp_periods, hourglass_scale=args.hourglass_scale,
+        ramp_periods=args.ramp_periods, hourglass_scale=args.hourglass_scale,
     )
+    if args.scene == "lattice":
+        return lattice(material, mesh, kind=args.kind, to=args.to, density=args.density, **options)
+    options["start"] = _triple("start", args.start)
+    to = _stages("to", args.to, _number)
     if args.scene == "hydrostatic":
-        return hydrostatic(material, mesh, to=args.to, **options)
-    return triaxial(material, mesh, _triple("rates", args.rates), to=args.to, **options)
+        return hydrostatic(material, mesh, to=to, **options)
+    return triaxial(material, mesh, _stages("rates", args.rates, _triple), to=to, **options)
 
 
 def scene_from_arguments(argv):
@@ -95,15 +123,15 @@ def main(argv=None):
     parser = _parser()
     args = parser.parse_args(argv)
     if (args.resume is None) == (args.scene is None):
-        parser.error("give a scene (hydrostatic or triaxial) or --resume DIR")
+        parser.error("give a scene (hydrostatic, triaxial or lattice) or --resume DIR")
     try:
         if args.resume:
             scene, options = Scene.from_run(args.resume)
             out, frames, resume = args.resume, options["frames"], True
         else:
             scene, out, frames, resume = _build(args), args.out, args.frames, False
-        print(f"fem_reference {scene.kind}: {scene.mesh!r}, rates {scene.rates.tolist()} to "
-              f"{scene.to}, {scene.loading_periods:g} T1 → {out}", file=sys.stderr)
+        print(f"fem_reference {scene.kind}: {scene.mesh!r}, walls {', '.join(scene.names)} at rates "
+              f"{scene.rates.tolist()} to {scene.to}, {scene.loading_periods:g} T1 → {out}", file=sys.stderr)
         history = scene.run(out=out, frames=frames, resume=resume)
     except ValueError as error:
         parser.exit(2, f"error: {error}\n")
@@ -111,8 +139,10 @@ def main(argv=None):
         parser.exit(3, f"diverged: {error}\n")
     except KeyboardInterrupt:
         parser.exit(130, f"interrupted: the history so far is in {out}; continue with --resume {out}\n")
-    print(f"done: {len(history['time'])} rows, final ρ_x = {history['relative_position_x'][-1]:.4f}, "
-          f"F_x = {history['force_x'][-1]:.5g} N, R_eq = {history['equivalent_radius'][-1]:.6g} m")
+    lead = scene.lead_name
+    print(f"done: {len(history['time'])} rows, final ρ_{lead} = {history[f'relative_position_{lead}'][-1]:.4f}, "
+          f"F_{lead} = {history[f'force_{lead}'][-1]:.5g} N, R_eq = {history['equivalent_radius'][-1]:.6g} m, "
+          f"D = {history['relative_density'][-1]:.4f}")
     return 0
 
 

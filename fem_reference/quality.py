@@ -19,15 +19,16 @@ LIMITS = {
 kinetic/internal energy over the loading, force drop and roughness (:func:`force_smoothness`)."""
 
 RHO_RANGE = (0.78, 0.98)
-"""Range of ρ = w_x/R_p0 over which the force curve is judged (the dataset's range)."""
+"""Range of ρ = w/R_p0 of the judged wall (x by default) over which the force curve is judged
+(the dataset's range)."""
 
 
 class QualityWarning(UserWarning):
     """A finished scene whose history fails a check of :func:`quality_warnings`."""
 
 
-def force_smoothness(history, window=9, below_density=0.99):
-    """(drop, roughness) of ``force_x`` over ρ ∈ :data:`RHO_RANGE`.
+def force_smoothness(history, window=9, below_density=0.99, wall="x"):
+    """(drop, roughness) of ``force_<wall>`` over ρ ∈ :data:`RHO_RANGE`.
 
     *drop* = max (F_max,running − F) / F_max,running: a compressed particle's force never falls.
     *roughness* = max |F_i − q_i(ρ_i)| / F_i, q_i the least-squares quadratic through the
@@ -37,11 +38,13 @@ def force_smoothness(history, window=9, below_density=0.99):
     Parameters
     ----------
     history : mapping of arrays
-        Columns ``relative_position_x``, ``force_x``, ``relative_density`` (one row per output).
+        Columns ``relative_position_<wall>``, ``force_<wall>``, ``relative_density`` (one row per output).
     window : int
         Odd number of rows of the moving quadratic.
     below_density : float
         Rows at or above this relative density are not judged.
+    wall : str
+        The wall whose force is judged (a scene's lead wall).
 
     Returns
     -------
@@ -49,8 +52,8 @@ def force_smoothness(history, window=9, below_density=0.99):
         Fractions (0 for a smooth, non-decreasing force).
     """
     keep = np.asarray(history["relative_density"]) < below_density
-    rho = np.asarray(history["relative_position_x"])[keep]
-    force = np.asarray(history["force_x"])[keep]
+    rho = np.asarray(history[f"relative_position_{wall}"])[keep]
+    force = np.asarray(history[f"force_{wall}"])[keep]
     inside = (rho >= RHO_RANGE[0]) & (rho <= RHO_RANGE[1]) & (force > 0.0)
     if not inside.any():
         return 0.0, 0.0
@@ -65,12 +68,13 @@ def force_smoothness(history, window=9, below_density=0.99):
     return drop, roughness
 
 
-def quality_measures(history):
-    """The measures :data:`LIMITS` bounds, from a scene's history (dict name → float)."""
-    rho = np.asarray(history["relative_position_x"])
+def quality_measures(history, wall="x"):
+    """The measures :data:`LIMITS` bounds, from a scene's history (dict name → float), the force
+    and ρ those of ``wall``."""
+    rho = np.asarray(history[f"relative_position_{wall}"])
     loading = (rho >= RHO_RANGE[0]) & (rho <= RHO_RANGE[1])
     kinetic = np.asarray(history["kinetic_to_internal"])[loading]
-    drop, roughness = force_smoothness(history)
+    drop, roughness = force_smoothness(history, wall=wall)
     return {
         "hourglass_to_internal": float(history["hourglass_to_internal"][-1]),
         "kinetic_to_internal": float(kinetic.max()) if kinetic.size else 0.0,
@@ -79,9 +83,9 @@ def quality_measures(history):
     }
 
 
-def quality_warnings(history):
+def quality_warnings(history, wall="x"):
     """Messages for every measure of :func:`quality_measures` above its limit (empty: all good)."""
-    measures = quality_measures(history)
+    measures = quality_measures(history, wall)
     return [
         f"{name} = {value:.3g} exceeds {LIMITS[name]:g}"
         + (" (refine the mesh: nodes entering contact step the force)" if name.startswith("force") else "")

@@ -1,0 +1,116 @@
+"""Benchmark of fem_reference's walls: cost per element-step of the simple-cubic, BCC and FCC scenes.
+
+Each scene (hydrostatic ``sc``, ``lattice(kind="bcc")``, ``lattice(kind="fcc")``; E = 10 GPa,
+ν = 0.3, σy = 100 MPa, loading over ``--periods`` T₁ to the scene's default end) runs in a worker
+process of its own, advanced first to ``--warm`` of its loading time so that contact and
+plasticity are well under way. The parent then asks the workers in turn, round after round, to
+time one chunk of ``--steps`` steps (``Simulation.advance``: element pass, node pass with the
+walls, the per-chunk wall totals), so that a burst of foreign load hits every scene alike, and
+prints the median µs per element-step of each, its ratio to ``sc``, and the nodes held by walls.
+
+``--baseline DIR`` adds a worker ``sc@DIR`` that imports fem_reference from the source tree DIR
+(e.g. ``git archive main fem_reference densecontact | tar -x -C DIR``): the same simple-cubic
+scene on another version of the code, timed in the same rounds. It uses only what both versions
+have (``hydrostatic``, ``Scene.simulation``, ``Simulation.advance``).
+
+    nice -n 10 python validation/bench_fem_walls.py [--n 16 --rounds 15 --steps 40 --baseline DIR]
+"""
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+SCENES = ("sc", "bcc", "fcc")
+
+
+def worker(scene, n, periods, warm, steps):
+    """Serve timing requests on stdin: each line "go" → one timed chunk, its seconds on stdout."""
+    import warnings
+
+    import numpy as np
+
+    import fem_reference
+    from fem_reference import Material, hydrostatic, octant_mesh
+
+    warnings.simplefilter("ignore")
+    material = Material(E=10e9, nu=0.3, yield_stress=100e6)
+    mesh = octant_mesh(radius=0.5e-3, n=n, m=max(1, round(2 * n / 3)))
+    if scene == "sc":
+        built = hydrostatic(material, mesh, to=0.78, loading_periods=periods)
+    else:
+        built = fem_reference.lattice(material, mesh, kind=scene, loading_periods=periods)
+    sim = built.simulation()
+    sim.advance(1)  # compiled kernels loaded before any timing
+    while sim.time < warm * built.walls.duration:
+        sim.advance(200)
+    held = np.asarray(sim.contact).any(axis=1)
+    print(f"ready {mesh.n_elements} {sim.step} {held.sum()} {len(held)} {os.path.dirname(fem_reference.__file__)}",
+          flush=True)
+    for line in sys.stdin:
+        if line.strip() != "go":
+            break
+        start = time.perf_counter()
+        sim.advance(steps)
+        print(f"{time.perf_counter() - start:.9f}", flush=True)
+
+
+def start_worker(label, scene, source, args):
+    env = dict(os.environ)
+    if source is not None:
+        env["PYTHONPATH"] = os.path.abspath(source)
+    command = [sys.executable, os.path.abspath(__file__), "--worker", scene, "--n", str(args.n),
+               "--periods", str(args.periods), "--warm", str(args.warm), "--steps", str(args.steps)]
+    process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
+                               cwd=os.path.abspath(source) if source is not None else None)
+    words = process.stdout.readline().split()
+    if not words or words[0] != "ready":
+        process.kill()
+        raise SystemExit(f"worker {label} failed to start")
+    elements, step, held, nodes, package = int(words[1]), int(words[2]), int(words[3]), int(words[4]), words[5]
+    print(f"{label:>12}: {elements} elements, warmed over {step} steps, {held} of {nodes} nodes held by walls "
+          f"({package})", flush=True)
+    return process, elements
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=16, help="inner-cube divisions (m = round(2n/3))")
+    parser.add_argument("--periods", type=float, default=10.0, help="loading time [T1] of the warm-up scenes")
+    parser.add_argument("--warm", type=float, default=0.6, help="fraction of the loading time run before timing")
+    parser.add_argument("--steps", type=int, default=40, help="steps per timed chunk")
+    parser.add_argument("--rounds", type=int, default=15)
+    parser.add_argument("--baseline", default=None, help="source tree of another version (adds sc@DIR)")
+    parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        return worker(args.worker, args.n, args.periods, args.warm, args.steps)
+    workers = {}
+    for scene in SCENES:
+        workers[scene] = start_worker(scene, scene, None, args)
+    if args.baseline:
+        workers["sc@baseline"] = start_worker("sc@baseline", "sc", args.baseline, args)
+    samples = {label: [] for label in workers}
+    load_before = os.getloadavg()
+    for _ in range(args.rounds):
+        for label, (process, elements) in workers.items():
+            process.stdin.write("go\n")
+            process.stdin.flush()
+            samples[label].append(float(process.stdout.readline()) / (args.steps * elements))
+    for process, _ in workers.values():
+        process.stdin.close()
+        process.wait()
+    reference = statistics.median(samples["sc"])
+    print(f"median µs per element-step over {args.rounds} rounds of {args.steps} steps "
+          f"(load average {'/'.join(f'{v:.2f}' for v in load_before)} → "
+          f"{'/'.join(f'{v:.2f}' for v in os.getloadavg())}):")
+    for label, values in samples.items():
+        median = statistics.median(values)
+        print(f"{label:>12}: {1e6 * median:.4f} µs  ({median / reference:.3f} × sc; "
+              f"quartiles {1e6 * statistics.quantiles(values, n=4)[0]:.4f}–{1e6 * statistics.quantiles(values, n=4)[2]:.4f})")
+
+
+if __name__ == "__main__":
+    main()
