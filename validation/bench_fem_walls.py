@@ -6,7 +6,9 @@ process of its own, advanced first to ``--warm`` of its loading time so that con
 plasticity are well under way. The parent then asks the workers in turn, round after round, to
 time one chunk of ``--steps`` steps (``Simulation.advance``: element pass, node pass with the
 walls, the per-chunk wall totals), so that a burst of foreign load hits every scene alike, and
-prints the median µs per element-step of each, its ratio to ``sc``, and the nodes held by walls.
+prints the median and the lower quartile of the µs per element-step of each and their ratios to
+``sc`` (where other processes share the cores, the lower quartile is the least disturbed), and the
+nodes held by walls.
 
 ``--baseline DIR`` adds a worker ``sc@DIR`` that imports fem_reference from the source tree DIR
 (e.g. ``git archive main fem_reference densecontact | tar -x -C DIR``): the same simple-cubic
@@ -102,14 +104,14 @@ def main():
     for process, _ in workers.values():
         process.stdin.close()
         process.wait()
-    reference = statistics.median(samples["sc"])
-    print(f"median µs per element-step over {args.rounds} rounds of {args.steps} steps "
-          f"(load average {'/'.join(f'{v:.2f}' for v in load_before)} → "
-          f"{'/'.join(f'{v:.2f}' for v in os.getloadavg())}):")
-    for label, values in samples.items():
-        median = statistics.median(values)
-        print(f"{label:>12}: {1e6 * median:.4f} µs  ({median / reference:.3f} × sc; "
-              f"quartiles {1e6 * statistics.quantiles(values, n=4)[0]:.4f}–{1e6 * statistics.quantiles(values, n=4)[2]:.4f})")
+    print(f"µs per element-step over {args.rounds} rounds of {args.steps} steps (load average "
+          f"{'/'.join(f'{v:.2f}' for v in load_before)} → {'/'.join(f'{v:.2f}' for v in os.getloadavg())}); "
+          "the lower quartile is the figure least disturbed by other processes:")
+    statistic = {label: (statistics.median(v), statistics.quantiles(v, n=4)[0], min(v)) for label, v in samples.items()}
+    median_sc, quartile_sc, _ = statistic["sc"]
+    for label, (median, quartile, fastest) in statistic.items():
+        print(f"{label:>12}: median {1e6 * median:.4f} ({median / median_sc:.3f} × sc), lower quartile "
+              f"{1e6 * quartile:.4f} ({quartile / quartile_sc:.3f} × sc), fastest {1e6 * fastest:.4f}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,230 @@
+"""Plan of the FEM reference runs beyond the simple-cubic cell (issue 21), and their measured cost.
+
+The dataset's conventions (``validation/study_fem_dataset.py``): E = 10 GPa, R_p0 = 0.5 mm,
+m = round(2n/3), ξ = 0.05, a 2 T₁ ramp-up, loading over ``LOADING_PERIODS`` = 480 T₁, a
+loading-rate check at n = 12 over ``RATE_PERIODS`` = 960 T₁. The runs:
+
+- **Lattice dies** ``lattice_<kind>_nu<ν>_sy<σy>``, kind ∈ {bcc, fcc} × ν ∈ {0.3, 0.49} × σy ∈
+  {100, 200} MPa: isotropic compression in the Voronoi cell (``fem_reference.lattice``) to the
+  nominal relative density 1.1033 of the simple-cubic cases' end (ρ_nn = 0.851 for bcc, 0.876 for
+  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24 over 480 T₁, and the rate check at n = 12 over 960 T₁ (``_P960``).
+  Their nearest-neighbour walls travel 0.149 (bcc) and 0.124 R_p0 (fcc), bcc's {100} walls
+  0.172 R_p0, against 0.22 R_p0 of the hydrostatic walls, so 480 T₁ loads them more slowly.
+- **Triaxial paths of the simple-cubic cell** (ν = 0.3, σy = 100 MPa, n = 16 like the three
+  there are), not proportional to those: ``plates_1-1-0`` (walls x, y at equal rates to
+  ρ = 0.78, z free: it starts at 2 R_p0 and never touches; 480 T₁), ``1-0.2-0.2`` (strongly
+  deviatoric, to ρ_x = 0.65, D0 = 0.93; its x wall travels 0.35 R_p0, so 960 T₁ as the closed
+  die's 0.40 R_p0) and ``closed_die_then_lateral`` (the closed die to ρ_x = 0.78, then y and z
+  to 0.78: the final cell of the hydrostatic path by another path; 480 T₁ per stage, 960 T₁).
+
+**Calibration and held out.** All of these are held out: the law keeps the parameters calibrated
+on the simple-cubic training cases (``validation.cases.TRAINING``), and the new data measure how
+it transfers to 8–14 (bcc) and 12 (fcc) contacts per particle and to non-proportional paths.
+
+``commands`` prints one ``nice -n 15 python -m fem_reference …`` line per run (each resumable with
+``--resume DIR``); ``cost`` runs every distinct scene at a small mesh level over a short loading,
+and extrapolates the steps and wall time of every run of the plan (dt ∝ the elements' smallest
+V/A_max, steps ∝ loading time), checking the rule against the steps of the dataset's finished
+hydrostatic runs (``validation/data/fem/index.csv``)::
+
+    python validation/fem_lattice_plan.py commands [--runs runs/fem480]
+    nice -n 10 python validation/fem_lattice_plan.py cost [--n 8 --periods 12 --rate 3.7e6]
+"""
+
+import argparse
+import csv
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from validation.cases import mesh_shell_divisions, triaxial_case_name
+
+RUNS = "runs/fem480"
+"""Default run directory of the plan (repo-relative, git-ignored)."""
+LATTICE_LEVELS = (12, 16, 24)
+LATTICE_CASES = tuple((kind, nu, sy) for kind in ("bcc", "fcc") for nu in (0.3, 0.49) for sy in (100, 200))
+LATTICE_DENSITY = {("bcc", 0.49): 1.02}
+"""Final nominal density where it is not the default 1.1033. BCC at ν = 0.49 inverts an element on
+the edge between the (1, 1, 1) and {100} walls once D reaches 1 (nodes held by both walls slide
+along the edge line until three of one face are on it): at ρ_111 = 0.8665 / 0.8673 / 0.8665
+(D0 = 1.045, D = 0.9997 / 0.9999 / 1.0000, P = 6.4–7.0 GPa) at n = 8 / 12 / 16 over 12 T₁, and at
+0.8659 over 48 T₁ (n = 8), so it ends at D0 = 1.02, ρ_111 = 0.874."""
+TRIAXIAL_LEVEL = 16
+NEW_TRIAXIAL_PATHS = {
+    "plates_1-1-0": {"rates": "1,1,0", "start": "1,1,2", "to": "0.78", "factor": 1},
+    "1-0.2-0.2": {"rates": "1,0.2,0.2", "start": "1,1,1", "to": "0.65", "factor": 2},
+    "closed_die_then_lateral": {"rates": "1,0,0/0,1,1", "start": "1,1,1", "to": "0.78/0.78", "factor": 2},
+}
+"""The new triaxial paths (CLI arguments) and their loading time in units of ``LOADING_PERIODS``."""
+
+
+def _periods():
+    """(LOADING_PERIODS, RATE_PERIODS) of the dataset."""
+    from validation.study_fem_dataset import LOADING_PERIODS, RATE_PERIODS
+
+    return LOADING_PERIODS, RATE_PERIODS
+
+
+def lattice_name(kind, nu, sy):
+    return f"lattice_{kind}_nu{nu:.2f}_sy{sy:g}"
+
+
+def lattice_arguments(kind, nu, sy, n, periods):
+    density = LATTICE_DENSITY.get((kind, nu))
+    return (f"lattice --kind {kind} --nu {nu} --yield-stress {sy}e6 --n {n} --loading-periods {periods:g}"
+            + ("" if density is None else f" --density {density:g}"))
+
+
+def triaxial_arguments(path, n, periods):
+    spec = NEW_TRIAXIAL_PATHS[path]
+    return (f"triaxial --rates {spec['rates']} --start {spec['start']} --to {spec['to']} --nu 0.3 "
+            f"--yield-stress 100e6 --n {n} --loading-periods {periods:g}")
+
+
+def plan():
+    """(case, n, arguments, shape) of every run: ``shape`` names the scene whose cost it scales."""
+    loading, rate = _periods()
+    runs = []
+    for kind, nu, sy in LATTICE_CASES:
+        for n in LATTICE_LEVELS:
+            runs.append((lattice_name(kind, nu, sy), n, lattice_arguments(kind, nu, sy, n, loading), (kind, nu)))
+    for kind, nu, sy in LATTICE_CASES:
+        runs.append((f"{lattice_name(kind, nu, sy)}_P{rate:g}", 12, lattice_arguments(kind, nu, sy, 12, rate), (kind, nu)))
+    for path, spec in NEW_TRIAXIAL_PATHS.items():
+        runs.append((triaxial_case_name(path), TRIAXIAL_LEVEL,
+                     triaxial_arguments(path, TRIAXIAL_LEVEL, spec["factor"] * loading), (path, 0.3)))
+    return runs
+
+
+def command(runs, case, n, arguments):
+    return f"nice -n 15 python -m fem_reference {arguments} --out {Path(runs) / f'{case}_n{n}'}"
+
+
+def shapes():
+    """The distinct scenes of the plan's runs and their CLI arguments at mesh ``n`` over ``periods``."""
+    out = {("sc", nu): lambda n, p, nu=nu: f"hydrostatic --nu {nu} --yield-stress 100e6 --n {n} --to 0.78 "
+                                             f"--loading-periods {p:g}" for nu in (0.3, 0.49)}
+    for kind in ("bcc", "fcc"):
+        for nu in (0.3, 0.49):
+            out[(kind, nu)] = lambda n, p, kind=kind, nu=nu: lattice_arguments(kind, nu, 100, n, p)
+    for path, spec in NEW_TRIAXIAL_PATHS.items():
+        out[(path, 0.3)] = lambda n, p, path=path, spec=spec: triaxial_arguments(path, n, spec["factor"] * p)
+    return out
+
+
+def smallest_length(n):
+    """min V/A_max of the undeformed octant mesh at level n (the length dt is proportional to) [m]."""
+    import numpy as np
+
+    from fem_reference import _geometry_kernels, octant_mesh
+
+    mesh = octant_mesh(radius=0.5e-3, n=n, m=mesh_shell_divisions(n))
+    return _geometry_kernels.inspect_elements(mesh.points, np.zeros_like(mesh.points), mesh.cells,
+                                              np.empty(mesh.n_elements)), mesh.n_elements
+
+
+def measure(n, periods, log=print):
+    """Run every shape at level ``n`` over ``periods`` (in units of the plan's loading times: the
+    triaxial paths over their factor × periods); {shape: (steps, wall seconds, elements, periods)}."""
+    import warnings
+
+    from densecontact import DivergenceError, io
+    from fem_reference import QualityWarning
+    from fem_reference.__main__ import scene_from_arguments
+
+    measured = {}
+    for shape, arguments in shapes().items():
+        scene = scene_from_arguments(f"{arguments(n, periods)} --outputs 40".split())
+        with tempfile.TemporaryDirectory() as directory, warnings.catch_warnings():
+            warnings.simplefilter("ignore", QualityWarning)
+            start = time.perf_counter()
+            try:
+                scene.run(out=directory, progress=False)
+                failure = ""
+            except DivergenceError as error:
+                failure = f"; DIVERGED: {error}"
+            elapsed = time.perf_counter() - start
+            steps = json.loads((Path(directory) / "outcome.json").read_text())["steps"]
+            history = io.read_history(directory)
+        lead = scene.lead_name
+        reached = history[f"relative_position_{lead}"][-1]
+        if failure:  # steps to the planned end at the step size reached (a lower bound: dt falls further)
+            steps = round(steps * scene.walls.duration / history["time"][-1])
+        measured[shape] = (steps, elapsed, scene.mesh.n_elements, scene.loading_periods)
+        log(f"  {shape[0]:>24} ν={shape[1]:<4}: {steps:6d} steps over {scene.loading_periods:g} T₁ in {elapsed:6.1f} s "
+            f"({steps * scene.mesh.n_elements / elapsed / 1e6:.2f} M element-steps/s); end ρ_{lead} = {reached:.3f}, "
+            f"D = {history['relative_density'][-1]:.3f}, hourglass/internal {history['hourglass_to_internal'][-1]:.3f}"
+            f"{failure}")
+    return measured
+
+
+def predicted_steps(measured_steps, measured_periods, measured_length, periods, length):
+    """Steps over ``periods`` T₁ on a mesh whose smallest V/A_max is ``length``: steps ∝ loading
+    time / dt and dt ∝ that length, along the same path of wall positions."""
+    return measured_steps * (periods / measured_periods) * (measured_length / length)
+
+
+def dataset_index(data=None):
+    """{(case, n): (steps, wall seconds)} of the dataset's finished runs (``index.csv``)."""
+    data = Path(__file__).resolve().parent / "data" / "fem" if data is None else Path(data)
+    with open(data / "index.csv", newline="", encoding="utf-8") as handle:
+        return {(row["case"], int(row["n"])): (int(row["steps"]), float(row["wall_time_seconds"]))
+                for row in csv.DictReader(handle)}
+
+
+def dataset_rates(index, elements):
+    """Median element-steps/s of the dataset's runs at each level (as they ran on this shared machine)."""
+    import statistics
+
+    return {n: statistics.median(steps * count / seconds for (case, level), (steps, seconds) in index.items()
+                                 if level == n and seconds > 0) for n, count in elements.items()}
+
+
+def cost(n, periods, rate, log=print):
+    """Measure the shapes at level ``n`` over ``periods`` T₁ and print the extrapolated steps and wall
+    time (at ``rate`` element-steps/s) of every run of the plan."""
+    loading, _ = _periods()
+    log(f"measuring every scene at n = {n} over {periods:g} T₁ (the triaxial paths × their factor):")
+    measured = measure(n, periods, log)
+    length = {level: smallest_length(level) for level in {n, 12, 16, 24}}
+    index = dataset_index()
+    log("\nthe rule against the dataset's hydrostatic runs (480 T₁), predicted / actual steps:")
+    for nu in (0.3, 0.49):
+        steps, _, _, p = measured[("sc", nu)]
+        row = [f"n = {level}: {predicted_steps(steps, p, length[n][0], loading, length[level][0]) / index[(f'hydrostatic_nu{nu:.2f}_sy100', level)][0]:.3f}"
+               for level in (12, 16, 24)]
+        log(f"  ν = {nu}: " + ", ".join(row))
+    observed = dataset_rates(index, {level: length[level][1] for level in (12, 16, 24)})
+    log("\npredicted runs, wall time at " + f"{rate / 1e6:.2f} M element-steps/s (an idle machine) and at the "
+        "dataset's median rate at that level (" + ", ".join(f"n = {k}: {v / 1e6:.2f} M/s" for k, v in observed.items())
+        + ", as its runs shared this machine):")
+    totals = [0.0, 0.0]
+    for case, level, arguments, shape in plan():
+        steps, _, _, p = measured[shape]
+        planned = float(arguments.split("--loading-periods ")[1].split()[0])
+        steps_run = predicted_steps(steps, p, length[n][0], planned, length[level][0])
+        seconds = [steps_run * length[level][1] / r for r in (rate, observed[level])]
+        totals = [t + s for t, s in zip(totals, seconds)]
+        log(f"  {case:>46} n={level:<2} {planned:5g} T₁: {steps_run / 1e3:5.0f} k steps, "
+            f"{seconds[0] / 60:6.1f} min / {seconds[1] / 60:6.1f} min")
+    log(f"  total {totals[0] / 3600:.1f} h / {totals[1] / 3600:.1f} h of the 2 cores")
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("action", choices=("commands", "cost"))
+    parser.add_argument("--runs", default=RUNS, help=f"run directory ({RUNS})")
+    parser.add_argument("--n", type=int, default=8, help="cost: mesh level of the measurements (8)")
+    parser.add_argument("--periods", type=float, default=12.0, help="cost: short loading time [T1] (12)")
+    parser.add_argument("--rate", type=float, default=3.7e6,
+                        help="cost: element-steps/s of the planned runs (3.7e6: bench_fem on 2 idle cores)")
+    args = parser.parse_args()
+    if args.action == "commands":
+        for case, n, arguments, _ in plan():
+            print(command(args.runs, case, n, arguments))
+    else:
+        cost(args.n, args.periods, args.rate)
+
+
+if __name__ == "__main__":
+    main()
