@@ -12,7 +12,10 @@ An axis wall (n = e_a) that a node reaches sets that one component, v_a = (d −
 node that reaches only axis walls is done there (the walls are orthogonal). Where a wall with
 another normal is involved, the velocity is the Euclidean projection of v_free onto the polyhedron
 of the walls in the node's free dofs (:func:`project_onto_walls`: lumped masses make the mass
-metric Euclidean). The constraint force on a node is f_c = m (v − v_free)(1/Δt̄ + c/2), and every
+metric Euclidean). :func:`node_pass` is the step where every wall is an axis wall (the
+simple-cubic scenes: the arithmetic of the code before other normals existed, so their histories
+are unchanged bit for bit), :func:`node_pass_oblique` the general one; ``advance`` picks one per
+run. The constraint force on a node is f_c = m (v − v_free)(1/Δt̄ + c/2), and every
 energy increment uses the mean velocity v̄ = ½(v^(n−½) + v^(n+½)): ΔW_ext = Δt̄ f_c·v̄,
 ΔW_int = Δt̄ f_int·v̄, ΔD = Δt̄ c m v̄², so that ½ m v² at the half steps closes exactly.
 
@@ -254,17 +257,16 @@ def _cyclic_projection(normals, distances, dt, x0, x1, x2, v0, v1, v2, f0, f1, f
 @numba.njit(**PARALLEL_OPTIONS)
 def node_pass(
     element_forces, node_offsets, node_slots, masses, fixed, reference, displacement, velocity,
-    contact, normals, axes, n_oblique, distances, damping, dt, dt_mean, totals, work,
+    contact, axis_walls, distances, damping, dt, dt_mean, totals, work,
 ):
-    """Advance all nodes by one step (module docstring); returns the number of non-finite dofs.
+    """Advance all nodes by one step where every wall is an axis wall (module docstring); returns
+    the number of non-finite dofs.
 
-    ``contact[node, k]`` is set to 1 where wall k holds the node in this step, else 0. ``axes[k]``
-    is the axis of an axis wall (−1 for another normal), ``n_oblique`` the number of the latter.
-    ``totals`` receives ½ Σ m v^(n−½)·v^(n+½), ½ Σ m (v^(n+½))² and this step's work increments;
-    ``work`` accumulates W_ext, W_int and the damping dissipation. An increment covers
-    t^(n−½) … t^(n+½).
+    ``axis_walls[a]`` is the index of the wall with normal e_a (−1: none); ``contact[node, k]`` is
+    set to 1 where wall k holds the node in this step, else 0. ``totals`` receives
+    ½ Σ m v^(n−½)·v^(n+½), ½ Σ m (v^(n+½))² and this step's work increments; ``work`` accumulates
+    W_ext, W_int and the damping dissipation. An increment covers t^(n−½) … t^(n+½).
     """
-    n_walls = normals.shape[0]
     kinetic_cross = kinetic_half = 0.0
     external = internal = dissipated = 0.0
     bad = 0
@@ -274,44 +276,107 @@ def node_pass(
     for node in numba.prange(masses.shape[0]):
         m = masses[node]
         fx, fy, fz = node_force(element_forces, node_offsets, node_slots, node)
+        for axis in range(3):  # the per-dof update as in node_pass_oblique, inline: this is the hot loop
+            f = fx if axis == 0 else (fy if axis == 1 else fz)
+            old = velocity[node, axis]
+            if fixed[node, axis]:
+                new = 0.0
+            else:
+                free = (shrink * old - dt_mean * f / m) * grow
+                new = free
+                k = axis_walls[axis]
+                if k >= 0:
+                    u = displacement[node, axis]
+                    if reference[node, axis] + u + dt * free > distances[k]:
+                        new = (distances[k] - reference[node, axis] - u) / dt
+                        contact[node, k] = 1
+                        external += dt_mean * m * (new - free) * impulse * 0.5 * (old + new)
+                    else:
+                        contact[node, k] = 0
+            mean = 0.5 * (old + new)
+            internal += dt_mean * f * mean
+            dissipated += dt_mean * damping * m * mean * mean
+            kinetic_cross += 0.5 * m * old * new
+            kinetic_half += 0.5 * m * new * new
+            velocity[node, axis] = new
+            displacement[node, axis] += dt * new
+            if not abs(displacement[node, axis]) < math.inf or not abs(new) < math.inf:
+                bad += 1
+    _store_totals(totals, work, kinetic_cross, kinetic_half, external, internal, dissipated)
+    return bad
+
+
+@numba.njit(**PARALLEL_OPTIONS)
+def node_pass_oblique(
+    element_forces, node_offsets, node_slots, masses, fixed, reference, displacement, velocity,
+    contact, normals, axes, distances, damping, dt, dt_mean, totals, work,
+):
+    """:func:`node_pass` with walls of any normal (``axes[k]``: the axis of an axis wall, −1 for
+    another normal). A node whose predicted position x + Δt v lies closer to the centre than the
+    nearest wall (of the oblique ones) cannot reach any wall (any oblique wall): n·p ≤ |p|."""
+    n_walls = normals.shape[0]
+    kinetic_cross = kinetic_half = 0.0
+    external = internal = dissipated = 0.0
+    bad = 0
+    shrink = 1.0 - 0.5 * damping * dt_mean
+    grow = 1.0 / (1.0 + 0.5 * damping * dt_mean)
+    impulse = 1.0 / dt_mean + 0.5 * damping
+    closest = oblique = math.inf
+    for k in range(n_walls):
+        closest = min(closest, distances[k])
+        if axes[k] < 0:
+            oblique = min(oblique, distances[k])
+    closest, oblique = (1.0 - 1e-9) * closest * closest, (1.0 - 1e-9) * oblique * oblique  # squared, safe
+    for node in numba.prange(masses.shape[0]):
+        m = masses[node]
+        fx, fy, fz = node_force(element_forces, node_offsets, node_slots, node)
         f0, f1, f2 = fixed[node, 0], fixed[node, 1], fixed[node, 2]
         w0 = 0.0 if f0 else (shrink * velocity[node, 0] - dt_mean * fx / m) * grow
         w1 = 0.0 if f1 else (shrink * velocity[node, 1] - dt_mean * fy / m) * grow
         w2 = 0.0 if f2 else (shrink * velocity[node, 2] - dt_mean * fz / m) * grow
+        x0 = reference[node, 0] + displacement[node, 0]
+        x1 = reference[node, 1] + displacement[node, 1]
+        x2 = reference[node, 2] + displacement[node, 2]
         v0, v1, v2 = w0, w1, w2
-        for k in range(n_walls):  # axis walls: one component each
-            a = axes[k]
-            contact[node, k] = 0
-            if a < 0 or fixed[node, a]:
-                continue
-            free = w0 if a == 0 else (w1 if a == 1 else w2)
-            u = displacement[node, a]
-            if reference[node, a] + u + dt * free > distances[k]:
-                held = (distances[k] - reference[node, a] - u) / dt
-                contact[node, k] = 1
-                if a == 0:
-                    v0 = held
-                elif a == 1:
-                    v1 = held
-                else:
-                    v2 = held
-        if n_oblique > 0:
-            x0 = reference[node, 0] + displacement[node, 0]
-            x1 = reference[node, 1] + displacement[node, 1]
-            x2 = reference[node, 2] + displacement[node, 2]
-            reached = 0
+        q0, q1, q2 = x0 + dt * w0, x1 + dt * w1, x2 + dt * w2
+        if q0 * q0 + q1 * q1 + q2 * q2 < closest:
             for k in range(n_walls):
-                if axes[k] < 0 and _violated(normals, k, x0, x1, x2, v0, v1, v2, dt, distances[k], 0.0):
-                    reached |= 1 << k
-            if reached:
+                if contact[node, k]:
+                    contact[node, k] = 0
+        else:
+            for k in range(n_walls):  # axis walls: one component each
+                a = axes[k]
+                if a < 0:
+                    contact[node, k] = 0
+                elif not fixed[node, a]:
+                    predicted = w0 if a == 0 else (w1 if a == 1 else w2)
+                    u = displacement[node, a]
+                    if reference[node, a] + u + dt * predicted > distances[k]:
+                        on_wall = (distances[k] - reference[node, a] - u) / dt
+                        contact[node, k] = 1
+                        if a == 0:
+                            v0 = on_wall
+                        elif a == 1:
+                            v1 = on_wall
+                        else:
+                            v2 = on_wall
+                    else:
+                        contact[node, k] = 0
+            p0, p1, p2 = x0 + dt * v0, x1 + dt * v1, x2 + dt * v2
+            if p0 * p0 + p1 * p1 + p2 * p2 >= oblique:
+                reached = 0
                 for k in range(n_walls):
-                    if contact[node, k] or (axes[k] < 0 and _violated(
-                            normals, k, x0, x1, x2, w0, w1, w2, dt, distances[k], 0.0)):
+                    if axes[k] < 0 and _violated(normals, k, x0, x1, x2, v0, v1, v2, dt, distances[k], 0.0):
                         reached |= 1 << k
-                v0, v1, v2, held = project_onto_walls(normals, distances, dt, x0, x1, x2, w0, w1, w2,
-                                                      f0, f1, f2, reached)
-                for k in range(n_walls):
-                    contact[node, k] = held >> k & 1
+                if reached:  # the walls the node reaches, axis walls included: the joint projection
+                    for k in range(n_walls):
+                        if contact[node, k] or (axes[k] < 0 and _violated(
+                                normals, k, x0, x1, x2, w0, w1, w2, dt, distances[k], 0.0)):
+                            reached |= 1 << k
+                    v0, v1, v2, holding = project_onto_walls(normals, distances, dt, x0, x1, x2, w0, w1, w2,
+                                                             f0, f1, f2, reached)
+                    for k in range(n_walls):
+                        contact[node, k] = holding >> k & 1
         for axis in range(3):
             f = fx if axis == 0 else (fy if axis == 1 else fz)
             old = velocity[node, axis]
@@ -328,6 +393,12 @@ def node_pass(
             displacement[node, axis] += dt * new
             if not abs(displacement[node, axis]) < math.inf or not abs(new) < math.inf:
                 bad += 1
+    _store_totals(totals, work, kinetic_cross, kinetic_half, external, internal, dissipated)
+    return bad
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _store_totals(totals, work, kinetic_cross, kinetic_half, external, internal, dissipated):
     totals[KINETIC_CROSS], totals[KINETIC_HALF] = kinetic_cross, kinetic_half
     totals[LAST_WORK + EXTERNAL_WORK] = external
     totals[LAST_WORK + INTERNAL_WORK] = internal
@@ -335,7 +406,6 @@ def node_pass(
     work[EXTERNAL_WORK] += external
     work[INTERNAL_WORK] += internal
     work[DAMPING_WORK] += dissipated
-    return bad
 
 
 @numba.njit(**NUMBA_OPTIONS)
@@ -405,8 +475,8 @@ def advance(
     reference, connectivity, gradients, stabilisation_vectors, frames, offsets, geometry,
     plastic_metric, plastic_strain, material, hourglass_moduli, volumetric,
     element_forces, element_energies,
-    normals, axes, n_oblique, schedule_offsets, schedule_times, schedule_positions, schedule_profiles,
-    schedule_damping, totals, work,
+    normals, axes, axis_walls, n_oblique, schedule_offsets, schedule_times, schedule_positions,
+    schedule_profiles, schedule_damping, totals, work,
 ):
     """Run ``n_steps`` steps: element forces at u^n, then the node pass to u^(n+1).
 
@@ -431,11 +501,18 @@ def advance(
         wall_distances(time + dt, schedule_offsets, schedule_times, schedule_positions, schedule_profiles, distances)
         ratio = body_damping(time + 0.5 * dt, schedule_offsets, schedule_times, schedule_damping)
         dt_mean = 0.5 * (clock[2] + dt)
-        bad = node_pass(
-            flat_forces, node_offsets, node_slots, masses, fixed, reference, displacement,
-            velocity, contact, normals, axes, n_oblique, distances, 2.0 * ratio * fundamental_frequency,
-            dt, dt_mean, totals, work,
-        )
+        if n_oblique == 0:
+            bad = node_pass(
+                flat_forces, node_offsets, node_slots, masses, fixed, reference, displacement,
+                velocity, contact, axis_walls, distances, 2.0 * ratio * fundamental_frequency,
+                dt, dt_mean, totals, work,
+            )
+        else:
+            bad = node_pass_oblique(
+                flat_forces, node_offsets, node_slots, masses, fixed, reference, displacement,
+                velocity, contact, normals, axes, distances,
+                2.0 * ratio * fundamental_frequency, dt, dt_mean, totals, work,
+            )
         clock[0] = time + dt
         clock[2] = dt
         if bad:

@@ -209,7 +209,8 @@ class Simulation:
             raise ValueError(f"walls must keep the simulation's {self.contact.shape[1]} walls, got {len(walls)}")
         self._walls = walls
         self._wall_arrays = (
-            walls.normals, walls.axes, int(np.count_nonzero(walls.axes < 0)), *walls.kernel_arrays(),
+            walls.normals, walls.axes, walls.axis_walls, int(np.count_nonzero(walls.axes < 0)),
+            *walls.kernel_arrays(),
         )
 
     @property

@@ -294,6 +294,15 @@ class WallSet:
         return self.names == tuple(AXES) and self.axes.tolist() == [0, 1, 2]
 
     @property
+    def axis_walls(self):
+        """(3,) index of the wall with normal +x, +y, +z (−1 where there is none)."""
+        out = np.full(3, -1, dtype=np.int64)
+        for k, axis in enumerate(self.axes):
+            if axis >= 0:
+                out[axis] = k
+        return out
+
+    @property
     def duration(self):
         """End of the longest schedule [s]."""
         return max(w.schedule.duration for w in self.walls)

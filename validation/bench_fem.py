@@ -65,8 +65,8 @@ def main():
     def node_pass():
         _solver_kernels.node_pass(
             flat, solid.node_offsets, solid.node_slots, sim.masses, sim.fixed, mesh.points,
-            sim.displacement.copy(), sim.velocity.copy(), sim.contact.copy(), sim.walls.normals,
-            sim.walls.axes, 0, walls_now, 0.0, sim.time_step, sim.time_step, sim.totals.copy(), sim.work.copy(),
+            sim.displacement.copy(), sim.velocity.copy(), sim.contact.copy(), sim.walls.axis_walls, walls_now,
+            0.0, sim.time_step, sim.time_step, sim.totals.copy(), sim.work.copy(),
         )
 
     results = {1: {}, 2: {}}

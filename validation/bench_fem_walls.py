@@ -7,15 +7,18 @@ plasticity are well under way. The parent then asks the workers in turn, round a
 time one chunk of ``--steps`` steps (``Simulation.advance``: element pass, node pass with the
 walls, the per-chunk wall totals), so that a burst of foreign load hits every scene alike, and
 prints the median and the lower quartile of the µs per element-step of each and their ratios to
-``sc`` (where other processes share the cores, the lower quartile is the least disturbed), and the
-nodes held by walls.
+``sc`` (where other processes share the cores, the lower quartile is the least disturbed), the
+median CPU time per element-step of the worker (all its threads; less affected by other
+processes, but it counts a thread's waiting at the end of a parallel loop), the node pass alone
+(the only kernel of a step that the walls change; not for the baseline), and the nodes held by
+walls.
 
 ``--baseline DIR`` adds a worker ``sc@DIR`` that imports fem_reference from the source tree DIR
 (e.g. ``git archive main fem_reference densecontact | tar -x -C DIR``): the same simple-cubic
 scene on another version of the code, timed in the same rounds. It uses only what both versions
 have (``hydrostatic``, ``Scene.simulation``, ``Simulation.advance``).
 
-    nice -n 10 python validation/bench_fem_walls.py [--n 16 --rounds 15 --steps 40 --baseline DIR]
+    nice -n 10 python validation/bench_fem_walls.py [--n 16 --rounds 15 --steps 40 --threads 1 --baseline DIR]
 """
 
 import argparse
@@ -28,8 +31,34 @@ import time
 SCENES = ("sc", "bcc", "fcc")
 
 
+def node_pass_timer(sim):
+    """A function that runs this version's node pass once on copies of the state (None for a
+    version without plane walls)."""
+    import numpy as np
+
+    from fem_reference import _solver_kernels as kernels
+
+    if not hasattr(kernels, "node_pass_oblique"):
+        return None
+    walls, solid = sim.walls, sim.solid
+    flat, distances = solid.element_forces.reshape(-1, 3), walls.position(sim.time)
+    common = (flat, solid.node_offsets, solid.node_slots, sim.masses, sim.fixed, sim.mesh.points)
+
+    def run():
+        state = (sim.displacement.copy(), sim.velocity.copy(), sim.contact.copy())
+        tail = (distances, 0.0, sim.time_step, sim.time_step, np.zeros(kernels.N_TOTALS), np.zeros(3))
+        if (walls.axes < 0).any():
+            kernels.node_pass_oblique(*common, *state, walls.normals, walls.axes, *tail)
+        else:
+            kernels.node_pass(*common, *state, walls.axis_walls, *tail)
+
+    return run
+
+
 def worker(scene, n, periods, warm, steps):
-    """Serve timing requests on stdin: each line "go" → one timed chunk, its seconds on stdout."""
+    """Serve timing requests on stdin: "go" → one timed chunk of ``steps`` steps, its wall-clock and
+    CPU seconds (all threads of the process); "node" → the wall-clock seconds of one node pass
+    alone (nan for a version without plane walls)."""
     import warnings
 
     import numpy as np
@@ -51,16 +80,25 @@ def worker(scene, n, periods, warm, steps):
     held = np.asarray(sim.contact).any(axis=1)
     print(f"ready {mesh.n_elements} {sim.step} {held.sum()} {len(held)} {os.path.dirname(fem_reference.__file__)}",
           flush=True)
+    node_pass = node_pass_timer(sim)
     for line in sys.stdin:
+        if line.strip() == "node":
+            start = time.perf_counter()
+            if node_pass is not None:
+                node_pass()
+            print(f"{time.perf_counter() - start if node_pass is not None else float('nan'):.9f}", flush=True)
+            continue
         if line.strip() != "go":
             break
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         sim.advance(steps)
-        print(f"{time.perf_counter() - start:.9f}", flush=True)
+        print(f"{time.perf_counter() - start:.9f} {time.process_time() - cpu:.9f}", flush=True)
 
 
 def start_worker(label, scene, source, args):
     env = dict(os.environ)
+    if args.threads:
+        env["NUMBA_NUM_THREADS"] = str(args.threads)
     if source is not None:
         env["PYTHONPATH"] = os.path.abspath(source)
     command = [sys.executable, os.path.abspath(__file__), "--worker", scene, "--n", str(args.n),
@@ -85,6 +123,7 @@ def main():
     parser.add_argument("--steps", type=int, default=40, help="steps per timed chunk")
     parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--baseline", default=None, help="source tree of another version (adds sc@DIR)")
+    parser.add_argument("--threads", type=int, default=0, help="numba threads of the workers (0: numba's default)")
     parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
@@ -95,12 +134,20 @@ def main():
     if args.baseline:
         workers["sc@baseline"] = start_worker("sc@baseline", "sc", args.baseline, args)
     samples = {label: [] for label in workers}
+    cpu = {label: [] for label in workers}
+    node = {label: [] for label in workers}
     load_before = os.getloadavg()
     for _ in range(args.rounds):
         for label, (process, elements) in workers.items():
             process.stdin.write("go\n")
             process.stdin.flush()
-            samples[label].append(float(process.stdout.readline()) / (args.steps * elements))
+            wall, used = (float(v) for v in process.stdout.readline().split())
+            samples[label].append(wall / (args.steps * elements))
+            cpu[label].append(used / (args.steps * elements))
+            for _ in range(5):  # the node pass alone (after the chunk: its forces are current)
+                process.stdin.write("node\n")
+                process.stdin.flush()
+                node[label].append(float(process.stdout.readline()) / elements)
     for process, _ in workers.values():
         process.stdin.close()
         process.wait()
@@ -109,9 +156,20 @@ def main():
           "the lower quartile is the figure least disturbed by other processes:")
     statistic = {label: (statistics.median(v), statistics.quantiles(v, n=4)[0], min(v)) for label, v in samples.items()}
     median_sc, quartile_sc, _ = statistic["sc"]
+    cpu_sc = statistics.median(cpu["sc"])
     for label, (median, quartile, fastest) in statistic.items():
+        used = statistics.median(cpu[label])
         print(f"{label:>12}: median {1e6 * median:.4f} ({median / median_sc:.3f} × sc), lower quartile "
-              f"{1e6 * quartile:.4f} ({quartile / quartile_sc:.3f} × sc), fastest {1e6 * fastest:.4f}")
+              f"{1e6 * quartile:.4f} ({quartile / quartile_sc:.3f} × sc), fastest {1e6 * fastest:.4f}; "
+              f"CPU time (all threads) median {1e6 * used:.4f} ({used / cpu_sc:.3f} × sc)")
+    node_sc = statistics.median(node["sc"])
+    print("the node pass alone (µs per element of the step, median of 5 per round):")
+    for label, values in node.items():
+        if not any(v == v for v in values):
+            continue
+        median = statistics.median(values)
+        print(f"{label:>12}: {1e6 * median:.4f} ({median / node_sc:.3f} × sc; "
+              f"{median / statistic[label][0]:.1%} of the median step)")
 
 
 if __name__ == "__main__":
