@@ -414,6 +414,12 @@ def lattice(material, mesh, kind="bcc", to=None, density=None, **options):
         (bcc), π/(3√2) (fcc), π/6 (sc) the packing fraction of touching spheres.
     **options
         As for :class:`Scene`.
+
+    The octant mesh is not aligned with the cell's edges: nodes held by two walls slide along
+    their edge line, and once the pores close (D → 1) three nodes of one element face can end up
+    on it. At ν = 0.49 a bcc run stops there with an inverted element on the (1, 1, 1)/{100} edge
+    (ρ_111 = 0.8665–0.8673, D = 0.9997–1.0000 at n = 8, 12, 16; ``validation/fem_lattice_plan.py``),
+    so run it to ``density=1.02``; fcc at ν = 0.49 and both at ν = 0.3 reach the default.
     """
     geometry = LATTICES[checks.choice("kind", kind, tuple(LATTICES))]
     if to is not None and density is not None:

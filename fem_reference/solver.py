@@ -5,9 +5,10 @@ rollers on the symmetry planes x = 0, y = 0, z = 0 (every node whose coordinate 
 zero) and drives rigid frictionless plane walls n_k·x = d_k(t) — the three walls x = w_x(t),
 y = w_y(t), z = w_z(t) of a :class:`~fem_reference.walls.WallSchedule`, or any
 :class:`~fem_reference.walls.PlaneWall` each on its own schedule — by a kinematic node-to-plane
-constraint with automatic release (fem.md §3; ``_solver_kernels``). :meth:`Simulation.run` integrates to the end of the schedule and returns a
-:class:`RunResult`; :meth:`Simulation.advance` runs a given number of steps, so a caller can write
-histories and checkpoints between chunks (:meth:`Simulation.save`, :meth:`Simulation.load`).
+constraint with automatic release (fem.md §3; ``_solver_kernels``). :meth:`Simulation.run`
+integrates to the end of the schedule and returns a :class:`RunResult`; :meth:`Simulation.advance`
+runs a given number of steps, so a caller can write histories and checkpoints between chunks
+(:meth:`Simulation.save`, :meth:`Simulation.load`).
 
 Time step: Δt = safety · min_e(V_e / A_max,e) / c_d, recomputed from the geometry at the end of
 every chunk. The critical step of the octant mesh is 1.27–1.37 L_e/c_d for n = 3…6 by power

@@ -3,6 +3,7 @@
 import itertools
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +15,6 @@ from fem_reference import (
 )
 from fem_reference import _solver_kernels as kernels
 from fem_reference.surface import plane_basis
-from pathlib import Path
 
 R = 0.5e-3
 PLASTIC = Material(E=10e9, nu=0.3, yield_stress=100e6)
