@@ -223,9 +223,8 @@ def test_cli_runs_a_lattice_and_resumes_it(tmp_path, capsys):
     assert "done: 9 rows, final ρ_110" in printed
     record = json.loads((out / "run.json").read_text())["parameters"]["scene"]
     assert record["kind"] == "lattice_fcc" and record["walls"]["names"] == ["110", "101", "011"]
-    with pytest.raises(SystemExit) as stop:
-        main(["lattice", "--kind", "fcc", "--to", "0.9", "--density", "1", "--nu", "0.3", "--out", str(tmp_path / "bad")])
-    assert stop.value.code == 2
+    assert main(["lattice", "--kind", "fcc", "--to", "0.9", "--density", "1", "--nu", "0.3",
+                 "--out", str(tmp_path / "bad")]) == 2  # one line on stderr (densecontact.cli)
 
 
 def test_a_two_stage_path_changes_direction_at_rest():
@@ -264,6 +263,4 @@ def test_cli_runs_a_two_stage_triaxial_path(tmp_path):
     assert h["relative_position_x"][half] == pytest.approx(0.92, abs=1e-6)  # the stop ramp ends at rest
     assert h["relative_position_y"][half] == 1.0 and h["relative_position_y"][-1] == pytest.approx(0.92, abs=2e-3)
     assert h["force_y"][-1] > h["force_y"][half] > 0  # the lateral walls held the die's sides, then moved
-    with pytest.raises(SystemExit) as stop:
-        main(["triaxial", "--rates", "1,0,0/0,1", "--nu", "0.3", "--out", str(tmp_path / "bad")])
-    assert stop.value.code == 2
+    assert main(["triaxial", "--rates", "1,0,0/0,1", "--nu", "0.3", "--out", str(tmp_path / "bad")]) == 2

@@ -39,6 +39,7 @@ import time
 from pathlib import Path
 
 from validation.cases import mesh_shell_divisions, triaxial_case_name
+from validation.fem_data import DATA_DIR
 
 RUNS = "runs/fem480"
 """Default run directory of the plan (repo-relative, git-ignored)."""
@@ -167,7 +168,7 @@ def predicted_steps(measured_steps, measured_periods, measured_length, periods, 
 
 def dataset_index(data=None):
     """{(case, n): (steps, wall seconds)} of the dataset's finished runs (``index.csv``)."""
-    data = Path(__file__).resolve().parent / "data" / "fem" if data is None else Path(data)
+    data = DATA_DIR if data is None else Path(data)
     with open(data / "index.csv", newline="", encoding="utf-8") as handle:
         return {(row["case"], int(row["n"])): (int(row["steps"]), float(row["wall_time_seconds"]))
                 for row in csv.DictReader(handle)}
