@@ -33,7 +33,9 @@ def force_smoothness(history, window=9, below_density=0.99, wall="x"):
     *drop* = max (F_max,running − F) / F_max,running: a compressed particle's force never falls.
     *roughness* = max |F_i − q_i(ρ_i)| / F_i, q_i the least-squares quadratic through the
     ``window`` rows centred on i. Rows with relative density ≥ ``below_density`` are removed
-    first, so that no quadratic straddles the genuine kink where the bulk branch begins.
+    first, so that no quadratic straddles the genuine kink where the bulk branch begins; a window
+    in which ρ repeats (the lead wall standing still in a later stage of a multi-stage path: the
+    force is no function of ρ there) is not judged.
 
     Parameters
     ----------
@@ -64,6 +66,8 @@ def force_smoothness(history, window=9, below_density=0.99, wall="x"):
         if i < half or i + half >= rho.size:
             continue
         x, y = rho[i - half:i + half + 1] - rho[i], force[i - half:i + half + 1]
+        if np.unique(x).size < x.size:
+            continue
         roughness = max(roughness, abs(force[i] - np.polyval(np.polyfit(x, y, 2), 0.0)) / force[i])
     return drop, roughness
 

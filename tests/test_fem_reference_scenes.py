@@ -236,3 +236,18 @@ def test_quality_check_accepts_a_smooth_curve_and_flags_steps_and_drops():
     assert [m.split(" =")[0] for m in messages] == ["force_drop", "force_roughness"]
     fast = _synthetic_history(smooth) | {"kinetic_to_internal": np.full(rho.size, 0.05)}
     assert quality_warnings(fast) == ["kinetic_to_internal = 0.05 exceeds 0.01"]
+
+
+def test_quality_check_skips_rows_where_the_lead_wall_stands_still():
+    """A two-stage path (closed die, then the lateral walls) holds the lead wall in stage 2."""
+    from fem_reference.quality import force_smoothness
+
+    first = np.linspace(1.0, 0.78, 221)
+    rho = np.concatenate([first, np.full(220, 0.78)])
+    force = np.concatenate([100.0 * (1.0 - first) ** 2 + 1.0, np.linspace(5.84, 40.0, 220)])
+    history = {"relative_position_x": rho, "force_x": force, "relative_density": np.linspace(0.55, 0.95, rho.size)}
+    drop, roughness = force_smoothness(history)
+    assert drop == 0.0 and roughness == pytest.approx(0.0, abs=1e-9)
+    # a spike in stage 1 is still seen
+    force[100] *= 1.05
+    assert force_smoothness(history)[1] > 0.03

@@ -81,10 +81,18 @@ def triaxial_case_name(path):
     return f"triaxial_{path}_nu0.30_sy100"
 
 
+NEW_TRIAXIAL_PATHS = {"plates_1-1-0": 0.78, "1-0.2-0.2": 0.65, "closed_die_then_lateral": 0.78}
+"""The triaxial paths of the simple-cubic cell added for issue 21 (ν = 0.3, σy = 100 MPa, n = 16)
+and the final ρ of their fastest wall: plates (walls x, y at equal rates, z never touches), a
+strongly deviatoric path, and the closed die followed by its lateral walls (two stages). They are
+read from the dataset only (no mode reruns them); all are held out."""
+
+
 def triaxial_final_position(path):
     """ρ = w/R_p0 of the fastest wall at the end of the triaxial path ``path``: 0.6 for the closed
-    die (its lateral walls hold, so it needs a longer stroke to densify), else 0.78."""
-    return 0.6 if path == "closed_die" else 0.78
+    die (its lateral walls hold, so it needs a longer stroke to densify), the value of
+    :data:`NEW_TRIAXIAL_PATHS` for those, else 0.78."""
+    return 0.6 if path == "closed_die" else NEW_TRIAXIAL_PATHS.get(path, 0.78)
 
 
 def case_by_name(name):

@@ -38,7 +38,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 from scipy.optimize import brentq
 
-from densecontact import io
+from densecontact import checks, io
 
 from .cases import mesh_shell_divisions
 
@@ -175,6 +175,27 @@ def dataset_curve(name, data_dir=DATA_DIR):
     n = level[0]["n"] if level else -1
     wall = level[0]["wall_time_seconds"] if level else math.nan
     return FemCurve.from_history(read_csv_columns(path), f"dataset n={n}", n, wall)
+
+
+def dataset_histories(data_dir=None, kind="lattice"):
+    """The dataset's FEM histories of one kind, as the row builders take them:
+    ``{name: (history, "dataset n=N", s)}`` for every file ``index.csv`` lists (s = R_h0/R_p0 of
+    level N). ``kind="lattice"``: the lattice dies, named by their stems
+    (``lattice_bcc_nu0.30_sy100``) for :mod:`validation.lattice_comparison` and
+    ``validation.mdr.lattice_rows``; ``kind="triaxial"``: the simple-cubic cell's triaxial paths,
+    named by their paths (``closed_die``, ``plates_1-1-0`` …) for ``validation.mdr.path_rows``.
+    Unlike :func:`dataset_curve` this reads any walls (an fcc history has no x wall). Empty if
+    there are none."""
+    kind = checks.choice("kind", kind, ("lattice", "triaxial"))
+    data_dir = Path(DATA_DIR if data_dir is None else data_dir)
+    out = {}
+    for row in read_index(data_dir):
+        stem = row["case"]
+        if not row.get("file") or not stem.startswith(f"{kind}_") or not (data_dir / row["file"]).exists():
+            continue
+        name = stem if kind == "lattice" else stem[len("triaxial_"):].rsplit("_nu", 1)[0]
+        out[name] = (read_csv_columns(data_dir / row["file"]), f"dataset n={row['n']}", discrete_radius_scale(row["n"]))
+    return out
 
 
 def convergence(name, data_dir=DATA_DIR):

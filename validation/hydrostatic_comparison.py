@@ -379,8 +379,21 @@ def _case_panels(title, curves):
     return figure, axes, [(axis, case, curves.get(case.name)) for axis, case in zip(axes, HYDROSTATIC_CASES)]
 
 
-def plot_forces(curves, calibrations, path):
-    """F against ρ per case: FEM and the main laws (log scale)."""
+MDR_STYLES = ({"color": "#e377c2", "linestyle": (0, (1, 1)), "lw": 1.4}, {"color": "#bcbd22", "linestyle": (0, (1, 1)), "lw": 1.4})
+"""Line styles of the MDR row sets in the figures (ψ_b = 0.5, the best of the sweep)."""
+
+
+def _mdr_lines(axis, mdr_forces, case, curve, errors=False):
+    """MDR's force (or its error against the FEM) along ``curve``, one dotted line per row set."""
+    for style, (label, forces) in zip(MDR_STYLES, (mdr_forces or {}).items()):
+        if case.name in forces:
+            values = forces[case.name] / curve.force - 1.0 if errors else forces[case.name]
+            axis.plot(curve.rho, values, label=label, **style)
+
+
+def plot_forces(curves, calibrations, path, mdr_forces=None):
+    """F against ρ per case: FEM, the main laws and MDR (``mdr_forces``: {label: {case: forces at
+    the curve's rows}}; log scale)."""
     figure, axes, panels = _case_panels("Face force against wall position", curves)
     for axis, case, curve in panels:
         if curve is None:
@@ -392,7 +405,8 @@ def plot_forces(curves, calibrations, path):
             candidate = _candidate(name)
             force = law_force(candidate, case, curve, rho, calibrations[name].parameters)
             axis.plot(rho, force, lw=1.2, label=name, **LAW_STYLES[name])
-        axis.set(yscale="log", xlim=(0.775, 0.99), ylim=(max(curve.force.min(), 1.0), None))
+        _mdr_lines(axis, mdr_forces, case, curve)
+        axis.set(yscale="log", xlim=(0.775, 0.99), ylim=(max(curve.force.min(), 1.0), 10.0 * curve.force.max()))
     for axis in axes[4:]:
         axis.set_xlabel("ρ = w / R_p0")
     axes[0].set_ylabel("F [N]")
@@ -401,8 +415,8 @@ def plot_forces(curves, calibrations, path):
     return save(figure, path)
 
 
-def plot_errors(curves, calibrations, path):
-    """F_law/F_FEM − 1 against ρ per case for the main laws, with the ±5 % and ±10 % bands."""
+def plot_errors(curves, calibrations, path, mdr_forces=None):
+    """F_law/F_FEM − 1 against ρ per case for the main laws and MDR, with the ±5 % and ±10 % bands."""
     figure, axes, panels = _case_panels("Relative force error F_law / F_FEM − 1", curves)
     for axis, case, curve in panels:
         axis.axhspan(-0.10, 0.10, color="0.92", zorder=0)
@@ -412,6 +426,7 @@ def plot_errors(curves, calibrations, path):
         for name in MAIN_LAWS:
             rho, errors, _ = relative_errors(_candidate(name), case, curve, calibrations[name].parameters)
             axis.plot(rho, errors, lw=1.1, label=name, **LAW_STYLES[name])
+        _mdr_lines(axis, mdr_forces, case, curve, errors=True)
         dense = curve.rho[np.argmax(curve.density > DENSE)] if np.any(curve.density > DENSE) else None
         if dense is not None:
             axis.axvline(dense, color="k", lw=0.7, ls=":")
@@ -430,8 +445,9 @@ def _candidate(name):
 
 # -- the stage -----------------------------------------------------------------------------------
 
-def compare(curves, out_dir, data_dir, candidates=CANDIDATES, log=print):
-    """Calibrate, evaluate and plot; write the CSVs and PNGs into ``out_dir``."""
+def compare(curves, out_dir, data_dir, candidates=CANDIDATES, log=print, mdr_forces=None):
+    """Calibrate, evaluate and plot; write the CSVs and PNGs into ``out_dir`` (``mdr_forces``: MDR's
+    forces along the curves for the figures, ``validation.mdr.MdrComparison.hydrostatic_forces``)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     calibrations = {}
@@ -449,8 +465,8 @@ def compare(curves, out_dir, data_dir, candidates=CANDIDATES, log=print):
                                           None if rigid is None else (rigid, RIGID_PLASTIC[1])),
         "pressure": plot_pressure(curves, calibrations, out_dir / "pressure.png"),
         "cell_stress": plot_cell_stress(curves, calibrations, out_dir / "cell_stress.png"),
-        "forces": plot_forces(curves, calibrations, out_dir / "hydrostatic_forces.png"),
-        "errors": plot_errors(curves, calibrations, out_dir / "hydrostatic_errors.png"),
+        "forces": plot_forces(curves, calibrations, out_dir / "hydrostatic_forces.png", mdr_forces),
+        "errors": plot_errors(curves, calibrations, out_dir / "hydrostatic_errors.png", mdr_forces),
     }
     sources = {name: curve.source for name, curve in curves.items()}
     collapse = collapse_spread(curves)

@@ -7,8 +7,13 @@
    dataset lacks; in ``full`` mode the hydrostatic cases at n = 12, 16, 24 and the triaxial paths
    at n = 16, from which the reference curves and Richardson tables are rebuilt here
    (:mod:`validation.rebuilt_dataset`) instead of read from the committed dataset;
-2. **hydrostatic comparison** (:mod:`validation.hydrostatic_comparison`);
-3. **triaxial comparison** (:mod:`validation.triaxial_comparison`);
+2. **LAMMPS's MDR model** (:mod:`validation.mdr`) on the same single-particle scenes as every
+   comparison below, first, so that its rows and curves stand beside ours in every table and
+   figure (skipped with a note where LAMMPS is not installed);
+3. **hydrostatic comparison** (:mod:`validation.hydrostatic_comparison`), the **triaxial
+   comparison** (:mod:`validation.triaxial_comparison`) and the **lattice comparison**
+   (:mod:`validation.lattice_comparison`) on the committed dataset's BCC and FCC cases and its
+   added triaxial paths (no mode reruns those);
 4. **error against cost** (:mod:`validation.error_vs_cost`), with the DEM compactions;
 5. **stability matrix** (:mod:`validation.stability_matrix`);
 6. **snapshots** (:mod:`validation.snapshots`);
@@ -28,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .cases import HYDROSTATIC_CASES, TRIAXIAL_PATHS, triaxial_case_name
-from .fem_data import DATA_DIR, LOADING_PERIODS, dataset_curve
+from .fem_data import DATA_DIR, LOADING_PERIODS, dataset_curve, dataset_histories
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 FULL_WORK_DIR = Path("runs") / "validation-full"
@@ -113,7 +118,7 @@ def dataset_status(data_dir):
 def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
     """Run every stage and write the report; returns the path of ``REPORT.md``."""
     from . import default_law, error_vs_cost, hydrostatic_comparison, mdr, report, snapshots, stability_matrix
-    from . import triaxial_comparison
+    from . import lattice_comparison, triaxial_comparison
     from .hydrostatic_comparison import hydrostatic_curves
 
     mode = MODES[mode]
@@ -139,16 +144,18 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
         present, missing = dataset_status(data_dir)
         coarse = {name: levels[0] for name, levels in quick_curves.items()}
         curves = hydrostatic_curves(data_dir, fallback=coarse)
-        hydro = stages.run("hydrostatic comparison", lambda: hydrostatic_comparison.compare(
-            curves, figures_dir, data_dir, log=log))
-        profile = stages.run("default law: onset profile", lambda: default_law.onset_profile(curves))
-        triax = stages.run("triaxial comparison", lambda: triaxial_comparison.compare(
-            hydro.calibrations, data_dir, figures_dir, work_dir / "fem", mode.triaxial_level))
-        anchor = stages.run("MDR (LAMMPS)", lambda: mdr.comparison(
-            curves, triaxial_comparison.path_histories(data_dir, work_dir / "fem", mode.triaxial_level),
-            cache_dir=work_dir / "mdr"))
+        paths = triaxial_comparison.path_histories(data_dir, work_dir / "fem", mode.triaxial_level)
+        lattices = dataset_histories(DATA_DIR, "lattice")
+        anchor = stages.run("MDR (LAMMPS)", lambda: mdr.comparison(curves, paths, lattices, cache_dir=work_dir / "mdr"))
         if anchor.unavailable:
             log(f"  MDR rows skipped: {anchor.unavailable}")
+        hydro = stages.run("hydrostatic comparison", lambda: hydrostatic_comparison.compare(
+            curves, figures_dir, data_dir, log=log, mdr_forces=anchor.hydrostatic_forces))
+        profile = stages.run("default law: onset profile", lambda: default_law.onset_profile(curves))
+        triax = stages.run("triaxial comparison", lambda: triaxial_comparison.compare(
+            hydro.calibrations, paths, figures_dir, anchor.triaxial_forces))
+        lattice = stages.run("lattice comparison", lambda: lattice_comparison.compare(
+            lattices, hydro.calibrations, figures_dir, anchor.lattice_extra()))
         hydro.rows.extend(anchor.hydrostatic)
         triax[0].extend(anchor.triaxial)
         hydrostatic_comparison.write_csv(figures_dir / "hydrostatic_errors.csv", hydro.rows)
@@ -164,7 +171,7 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
             triaxial=triax, cost_rows=cost[0], cost_figure=cost[2], matrix=matrix,
             snapshots=pictures, stage_times=stages.times, load_before=load_before,
             total_time=time.perf_counter() - started, figures_dir=figures_dir, onset_profile=profile,
-            mdr=anchor)
+            mdr=anchor, lattice=lattice)
         path = stages.run("report", lambda: report.write(context, report_path))
     finally:
         if temporary is not None:

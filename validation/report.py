@@ -46,6 +46,7 @@ class Context:
     figures_dir: Path
     onset_profile: list
     mdr: object
+    lattice: tuple = ((), None, {})
 
 
 def _pct(value, digits=1):
@@ -458,7 +459,7 @@ def state_law_verdict(rows):
 def triaxial_section(context, report_dir):
     rows, figure, sources = context.triaxial
     if not rows:
-        return "## 2. Triaxial comparison\n\nNo triaxial FEM data was available.\n"
+        return "## 2. Beyond the simple-cubic cell\n\nNo triaxial FEM data was available.\n"
     table = _table(["path", "wall", "law", "FEM", "median |e|", "max |e|", "F_FEM end [N]", "F_law end [N]"],
                    [[r["path"], r["wall"], r["law"] + (" (training)" if r.get("split") == "training" else ""),
                      r["fem_source"], _pct(r["median"]), _pct(r["max"]),
@@ -472,7 +473,9 @@ def triaxial_section(context, report_dir):
     plain = ("The hydrostatic law does **not** carry over to: " + ", ".join(bad) + " (median error of the "
              "better of the two Model A+G variants above 5 %)." if bad else
              "Both Model A+G variants stay within 5 % median error on every triaxial wall.")
-    return f"""## 2. Triaxial comparison (ν = 0.3, σy = 100 MPa)
+    return f"""## 2. Beyond the simple-cubic cell: triaxial paths and lattice dies
+
+### Triaxial paths (ν = 0.3, σy = 100 MPa)
 
 Walls at rates 1:0:0 (closed die: the lateral walls held at first contact), 1:0.5:0.5 and
 1:1:0.5. *local*: each wall on its own, F_k = F_law(w_k) (a stateless or tabulated engine);
@@ -495,6 +498,88 @@ hydrostatic law. {mdr_triaxial_verdict(rows)}
 {table}
 
 {_figure(context, figure, 'Triaxial paths: FEM wall forces (thick, colour = wall) and the laws (particle-state law solid; Model A+G dashed: local, dotted: particle R_eq; P-1 dash-dot: local, dash-dot-dot: particle R_eq)', report_dir) if figure else ''}
+"""
+
+
+def lattice_walls(rows):
+    """(case, wall) pairs of the lattice rows, one per family of equivalent faces (bcc: 111, x; fcc: 110)."""
+    from .lattice_comparison import FAMILIES, lattice_kind
+
+    keys = dict.fromkeys((r["case"], r["wall"]) for r in rows)
+    return [(c, w) for c, w in keys if w in FAMILIES[lattice_kind(c)]]
+
+
+def lattice_table(rows, dense=False):
+    """Cases × laws: median / max |e| of each law per face family (``dense``: rows above D = 0.9)."""
+    suffix = "_dense" if dense else ""
+    laws = list(dict.fromkeys(r["law"] for r in rows))
+    cell = {(r["case"], r["wall"], r["law"]): r for r in rows}
+    body = []
+    for case, wall in lattice_walls(rows):
+        entries = [cell.get((case, wall, law)) for law in laws]
+        body.append([case.replace("lattice_", ""), wall]
+                    + [f"{_pct(e['median' + suffix])} / {_pct(e['max' + suffix])}" if e else "" for e in entries])
+    return _table(["case", "face"] + [law.replace(", local", " (local)") for law in laws], body)
+
+
+def lattice_verdict(rows):
+    """The particle-state law on the lattice faces: its goal, the best local law, and each MDR row set."""
+    from .lattice_comparison import STATE
+
+    walls = lattice_walls(rows)
+    cell = {(r["case"], r["wall"], r["law"]): r for r in rows}
+    ours = [cell[(c, w, STATE)] for c, w in walls if (c, w, STATE) in cell]
+    if not ours:
+        return ""
+    missed = [r for r in ours if r["median"] > TRIAXIAL_GOAL[0] or r["max"] > TRIAXIAL_GOAL[1]]
+    described = lambda r: f"{r['case'].replace('lattice_', '')} {r['wall']} ({_pct(r['median'])} / {_pct(r['max'])})"  # noqa: E731
+    local = [r for r in rows if r["law"].endswith(", local")]
+    best_local = {}
+    for r in local:
+        key = (r["case"], r["wall"])
+        if key in walls and r["median"] < best_local.get(key, {"median": np.inf})["median"]:
+            best_local[key] = r
+    text = (f"**{STATE}** (every lattice case is held out): the goal (median ≤ {TRIAXIAL_GOAL[0]:.0%}, "
+            f"max ≤ {TRIAXIAL_GOAL[1]:.0%}) is " + (f"**met** on all {len(ours)} face families." if not missed else
+            f"**missed** on {len(missed)} of {len(ours)} face families: {', '.join(described(r) for r in missed)}."))
+    if best_local:
+        medians = [r["median"] for r in best_local.values()]
+        text += (f" The best local law per face has median errors {_pct(min(medians))}–{_pct(max(medians))}: a law "
+                 "that sees each face only through its own distance misses what the other faces do to the particle.")
+    for label in dict.fromkeys(r["law"] for r in rows if r["law"].startswith("MDR")):
+        keys = [(r["case"], r["wall"]) for r in ours if (r["case"], r["wall"], label) in cell]
+        better = [k for k in keys if cell[(*k, STATE)]["median"] <= cell[(*k, label)]["median"]
+                  and cell[(*k, STATE)]["max"] <= cell[(*k, label)]["max"]]
+        worse = [f"{c.replace('lattice_', '')} {w}" for c, w in keys if (c, w) not in better]
+        text += (f" Against **{label}** it is better (median and maximum) on {len(better)} of {len(keys)}"
+                 + (f"; not on {', '.join(worse)}." if worse else "."))
+    return text
+
+
+def lattice_section(context, report_dir):
+    rows, figure, sources = context.lattice
+    if not rows:
+        return ("### Lattice dies (BCC, FCC)\n\nThe dataset holds no lattice case yet "
+                "(`python -m validation.studies.study_fem_lattice commands` lists the runs).\n")
+    return f"""### Lattice dies (BCC, FCC)
+
+One particle in its Voronoi cell under isotropic compression (`fem_reference.lattice`): BCC, a
+truncated octahedron with 8 {{111}} faces and 6 {{100}} faces that the particle reaches later
+(coordination 8 → 14); FCC, a rhombic dodecahedron with 12 {{110}} faces. FEM: {', '.join(sorted(set(sources.values())))}.
+Each local law sees each face at its own distance (calibrated on the hydrostatic training
+cases); the particle-state law takes all the cell's planes at once. Errors |F_law/F_FEM − 1| per
+face family over the rows with the nearest-neighbour faces at ρ ≤ 0.98 and the FEM face force
+above 1 % of its largest value (median / max; CSV: `report/lattice_errors.csv`, every face).
+
+{lattice_verdict(rows)}
+
+{lattice_table(rows)}
+
+Above D = 0.9 (median / max):
+
+{lattice_table(rows, dense=True)}
+
+{_figure(context, figure, 'Lattice dies: FEM face forces (thick) and the laws (particle-state law solid, the default law local dashed, MDR dotted); BCC: black {111}, blue {100}', report_dir) if figure else ''}
 """
 
 
@@ -608,8 +693,10 @@ def limits_section(context):
         "The calibration is a least-squares fit of ln F over ρ ∈ [0.78, 0.98] on four cases; the held-out "
         "cases share their materials' ranges (ν 0.3–0.49, E/σy 50–100): extrapolation to E/σy ≫ 100 "
         "(the rigid-plastic limit) is not tested by the error table.",
-        "Triaxial paths: only the two local variants of the hydrostatic law are evaluated; a law that "
-        "couples a particle's contacts (model.md §9.4, Option S) is not implemented.",
+        "The particle-state law's one triaxial parameter (the bulge pressure c_b) is fitted on the closed die, "
+        "the dataset's only path with contacts made by bulging; every other triaxial path and every lattice "
+        "case is held out, but all of them are one material (triaxial: ν = 0.3, σy = 100 MPa) or four "
+        "(lattices), at one mesh level.",
         "The DEM time-step and rate study uses 200 spheres in quick mode: its P(D) differences of a few "
         "percent are partly the run-to-run variability of so small a packing (§3 says whether they shrink "
         "with the step in this run), and dem_mini's strain-rate cap (1e-4 per step) keeps the inertial "
@@ -635,7 +722,7 @@ def write(context, path):
     report_dir = path.parent
     text = "\n".join([
         header(context, report_dir), summary_section(context), data_section(context), hydrostatic_section(context, report_dir),
-        triaxial_section(context, report_dir), cost_section(context, report_dir), matrix_section(context),
+        triaxial_section(context, report_dir), lattice_section(context, report_dir), cost_section(context, report_dir), matrix_section(context),
         snapshot_section(context, report_dir), limits_section(context),
     ])
     atomic_write_text(path, text)

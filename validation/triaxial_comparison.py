@@ -24,15 +24,19 @@ import numpy as np
 from dem_contact import bulk, hydrostatic
 
 from .candidates import DEFAULT_LAW
-from .cases import Case, TRIAXIAL_CASE, TRIAXIAL_PATHS, triaxial_case_name, triaxial_final_position
-from .fem_data import dataset_curve, discrete_radius_scale, quick_triaxial
+from .cases import (NEW_TRIAXIAL_PATHS, TRIAXIAL_CASE, TRIAXIAL_PATHS, Case, triaxial_case_name,
+                    triaxial_final_position)
+from .fem_data import DATA_DIR, dataset_curve, dataset_histories, discrete_radius_scale, quick_triaxial
 from .state_law import TRAINING_PATH
 from .hydrostatic_comparison import write_csv
 from .plotting import pyplot, save
 
 AXES = "xyz"
-WINDOWS = {"closed_die": (0.6, 0.98)}
-DEFAULT_WINDOW = (0.78, 0.98)
+
+
+def window(path):
+    """ρ window of the fastest wall on ``path``: [its final ρ, 0.98]."""
+    return (triaxial_final_position(path), 0.98)
 
 
 def master_curve_of(name, parameters, case=TRIAXIAL_CASE):
@@ -85,7 +89,8 @@ def local_forces(law, walls):
 
 def path_histories(data_dir, quick_dir=None, n=6):
     """The FEM history of each triaxial path, ``{path: (history, source, s)}``: the dataset's, else a
-    quick run at level n (if ``quick_dir``); s = R_h0/R_p0 is the discrete particle's radius scale."""
+    quick run at level n (if ``quick_dir``); then the committed dataset's :data:`NEW_TRIAXIAL_PATHS`
+    (no mode reruns those, no quick run stands in for them); s = R_h0/R_p0 is the discrete particle's radius scale."""
     histories = {}
     for name, rates in TRIAXIAL_PATHS.items():
         stem = triaxial_case_name(name)
@@ -98,6 +103,10 @@ def path_histories(data_dir, quick_dir=None, n=6):
             loaded = history["time"] > 0.0
             histories[name] = ({k: v[loaded] for k, v in history.items()}, f"quick run n={n}",
                                discrete_radius_scale(n))
+    for name, (history, source, scale) in dataset_histories(DATA_DIR, "triaxial").items():
+        if name in NEW_TRIAXIAL_PATHS:
+            loaded = history["time"] > 0.0
+            histories[name] = ({k: v[loaded] for k, v in history.items()}, source, scale)
     return histories
 
 
@@ -128,9 +137,9 @@ def predictions(history, calibrations, scale=1.0):
 def error_rows(histories, calibrations):
     rows = []
     for path, (history, source, scale) in histories.items():
-        window = WINDOWS.get(path, DEFAULT_WINDOW)
+        low, high = window(path)
         fastest = np.min(np.stack([history[f"relative_position_{a}"] for a in AXES], axis=1), axis=1)
-        inside = (fastest >= window[0]) & (fastest <= window[1])
+        inside = (fastest >= low - 1e-12) & (fastest <= high + 1e-12)
         for label, forces in predictions(history, calibrations, scale).items():
             for k, axis in enumerate(AXES):
                 fem = history[f"force_{axis}"]
@@ -153,35 +162,45 @@ LAW_LINES = {"Model A+G, local": "--", "Model A+G, particle R_eq": ":",
 """Line style of each law variant in :func:`plot` (colour = wall)."""
 
 
-def plot(histories, calibrations, path):
-    """Per path: the three wall forces of the FEM and of the law variants against the fastest wall's ρ."""
+def plot(histories, calibrations, path, mdr_forces=None):
+    """Per path: the three wall forces of the FEM, of the law variants and of MDR (``mdr_forces``:
+    {label: {path: (rows, 3)}}, dotted) against the nominal density D0 = V_p0/V_cell."""
+    from .hydrostatic_comparison import MDR_STYLES
+
     plt = pyplot()
-    figure, axes = plt.subplots(1, max(1, len(histories)), figsize=(5 * max(1, len(histories)), 4.2))
-    axes = np.atleast_1d(axes)
+    count = max(1, len(histories))
+    columns = min(3, count)
+    lines = (count + columns - 1) // columns
+    figure, axes = plt.subplots(lines, columns, figsize=(5.2 * columns, 4.3 * lines), squeeze=False)
     colours = {"x": "k", "y": "#1f77b4", "z": "#d62728"}
-    for axis, (name, (history, source, scale)) in zip(axes, histories.items()):
-        fastest = np.min(np.stack([history[f"relative_position_{a}"] for a in AXES], axis=1), axis=1)
+    for axis, (name, (history, source, scale)) in zip(axes.flat, histories.items()):
+        density = history["nominal_relative_density"]
         for k, a in enumerate(AXES):
-            axis.plot(fastest, history[f"force_{a}"], color=colours[a], lw=(3.4, 2.4, 1.6)[k], alpha=0.45,
+            axis.plot(density, history[f"force_{a}"], color=colours[a], lw=(3.4, 2.4, 1.6)[k], alpha=0.45,
                       label=f"FEM F_{a}")
         for label, forces in predictions(history, calibrations, scale).items():
             style = {"ls": LAW_LINES[label], "lw": 1.8 if label == STATE_LAW else 1.1}
             for k, a in enumerate(AXES):
-                axis.plot(fastest, forces[:, k], color=colours[a], **style,
-                          label=label if a == "x" else None)
-        rates = ":".join(f"{r:g}" for r in TRIAXIAL_PATHS[name])
-        axis.set(yscale="log", ylim=(1.0, None), xlabel="ρ of the fastest wall (x)", ylabel="F [N]",
-                 title=f"{name.replace('_', ' ')} (rates {rates}), {source}")
-        axis.set_xlim(fastest.min(), 1.0)
-        axis.invert_xaxis()
-    axes[0].legend(fontsize=6.5, loc="upper left", handlelength=3.5)
+                axis.plot(density, forces[:, k], color=colours[a], **style, label=label if a == "x" else None)
+        for style, (label, paths) in zip(MDR_STYLES, (mdr_forces or {}).items()):
+            if name in paths:
+                for k, a in enumerate(AXES):
+                    axis.plot(density, paths[name][:, k], color=colours[a], ls=style["linestyle"], lw=1.0,
+                              label=label if a == "x" else None)
+        rates = f" (rates {':'.join(f'{r:g}' for r in TRIAXIAL_PATHS[name])})" if name in TRIAXIAL_PATHS else ""
+        axis.set(yscale="log", ylim=(1.0, None), xlabel="nominal density D0 = V_p0 / V_cell", ylabel="F [N]",
+                 title=f"{name.replace('_', ' ')}{rates}, {source}")
+        axis.set_xlim(density.min(), density.max())
+    for axis in list(axes.flat)[count:]:
+        axis.set_visible(False)
+    axes.flat[0].legend(fontsize=6.0, loc="upper left", handlelength=3.5)
     return save(figure, path)
 
 
-def compare(calibrations, data_dir, out_dir, quick_dir=None, n=6):
-    """Run the triaxial comparison; write ``triaxial_errors.csv`` and ``triaxial_forces.png``."""
-    histories = path_histories(data_dir, quick_dir, n)
+def compare(calibrations, histories, out_dir, mdr_forces=None):
+    """Run the triaxial comparison on ``histories`` (:func:`path_histories`); write
+    ``triaxial_errors.csv`` and ``triaxial_forces.png`` (``mdr_forces``: MDR's wall forces for the figure)."""
     rows = error_rows(histories, calibrations)
     write_csv(Path(out_dir) / "triaxial_errors.csv", rows)
-    figure = plot(histories, calibrations, Path(out_dir) / "triaxial_forces.png") if histories else None
+    figure = plot(histories, calibrations, Path(out_dir) / "triaxial_forces.png", mdr_forces) if histories else None
     return rows, figure, {name: entry[1] for name, entry in histories.items()}
