@@ -144,9 +144,13 @@ def extract(runs):
     report += rigid_plastic_summary(runs)
     report += area_revision_check(runs)
     print("\n".join(report))
+    kept, block = lattice_part()
+    index += kept
+    report += block
     DATA.mkdir(parents=True, exist_ok=True)
     for stale in DATA.glob("*.csv"):  # a case whose runs are missing must not keep old files
-        stale.unlink()
+        if stale.stem.removeprefix("convergence_") not in {entry["case"] for entry in kept}:
+            stale.unlink()
     for case, entry in finest.items():
         write_csv(DATA / entry["file"], written[case])
     for case, table in tables.items():
@@ -156,6 +160,19 @@ def extract(runs):
     spacing = row_spacing([rows for case, rows in written.items() if case.startswith("hydrostatic_")])
     write_readme(index, report, rate_overview(tables), spacing)
     print(f"wrote {len(finest)} case files, index.csv and README.md to {DATA}")
+
+
+def lattice_part(data=DATA):
+    """The index rows and report block of the cases beyond the simple-cubic cell
+    (``validation.studies.study_fem_lattice add`` writes them), which :func:`extract` keeps."""
+    from validation.studies import study_fem_lattice
+
+    if not (data / "index.csv").exists():
+        return [], []
+    own = {case for case, *_ in study_fem_lattice.plan()}
+    report = read_report(data)
+    block = report[len(study_fem_lattice.without_block(report)):]
+    return [entry for entry in read_entries(data) if entry["case"] in own], block
 
 
 INDEX_COLUMNS = ("case", "n", "file", "wall_time_seconds", "steps", "warnings", "command")

@@ -7,13 +7,14 @@ loading-rate check at n = 12 over ``RATE_PERIODS`` = 960 T₁. The runs:
 - **Lattice dies** ``lattice_<kind>_nu<ν>_sy<σy>``, kind ∈ {bcc, fcc} × ν ∈ {0.3, 0.49} × σy ∈
   {100, 200} MPa: isotropic compression in the Voronoi cell (``fem_reference.lattice``) to the
   nominal relative density 1.1033 of the simple-cubic cases' end (ρ_nn = 0.851 for bcc, 0.876 for
-  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24 over 480 T₁, and the rate check at n = 12 over 960 T₁ (``_P960``).
+  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24 over 480 T₁, and the
+  rate check at n = 12 over 960 T₁ (``_P960``); the levels run are those the time allowed (the
+  dataset README's block says which).
   Their nearest-neighbour walls travel 0.149 (bcc) and 0.124 R_p0 (fcc), bcc's {100} walls
   0.172 R_p0, against 0.22 R_p0 of the hydrostatic walls, so 480 T₁ loads them more slowly.
-- **Triaxial paths of the simple-cubic cell** (ν = 0.3, σy = 100 MPa, n = 16 like the three
-  there are), not proportional to those: ``plates_1-1-0`` (walls x, y at equal rates to
-  ρ = 0.78, z free: it starts at 2 R_p0 and never touches; 480 T₁), ``1-0.2-0.2`` (strongly
-  deviatoric, to ρ_x = 0.65, D0 = 0.93; its x wall travels 0.35 R_p0, so 960 T₁ as the closed
+- **Triaxial paths of the simple-cubic cell** (ν = 0.3, σy = 100 MPa, n = 12 and 16), not
+  proportional to those: ``plates_1-1-0`` (walls x, y at equal rates to ρ = 0.78, z free: it
+  starts at 2 R_p0 and never touches; 480 T₁), ``1-0.2-0.2`` (strongly deviatoric, to ρ_x = 0.65, D0 = 0.93; its x wall travels 0.35 R_p0, so 960 T₁ as the closed
   die's 0.40 R_p0) and ``closed_die_then_lateral`` (the closed die to ρ_x = 0.78, then y and z
   to 0.78: the final cell of the hydrostatic path by another path; 480 T₁ per stage, 960 T₁).
 
@@ -21,19 +22,23 @@ loading-rate check at n = 12 over ``RATE_PERIODS`` = 960 T₁. The runs:
 on the simple-cubic training cases (``validation.cases.TRAINING``), and the new data measure how
 it transfers to 8–14 (bcc) and 12 (fcc) contacts per particle and to non-proportional paths.
 
-``commands`` prints one ``nice -n 15 python -m fem_reference …`` line per run (each resumable with
-``--resume DIR``); ``cost`` runs every distinct scene at a small mesh level over a short loading,
+``add`` puts the finished runs into ``validation/data/fem`` (:func:`add`: the finest level's
+history, the two-level differences, the loading-rate check, the index rows and the README block;
+``study_fem_dataset extract`` keeps them). ``commands`` prints one ``nice -n 15 python -m
+fem_reference …`` line per run (each resumable with ``--resume DIR``); ``cost`` runs every distinct scene at a small mesh level over a short loading,
 and extrapolates the steps and wall time of every run of the plan (dt ∝ the elements' smallest
 V/A_max, steps ∝ loading time), checking the rule against the steps of the dataset's finished
 hydrostatic runs (``validation/data/fem/index.csv``)::
 
     python -m validation.studies.study_fem_lattice commands [--runs runs/fem480]
+    python -m validation.studies.study_fem_lattice add [--runs runs/fem480]
     nice -n 10 python -m validation.studies.study_fem_lattice cost [--n 8 --periods 12 --rate 3.7e6]
 """
 
 import argparse
 import csv
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -51,7 +56,7 @@ the edge between the (1, 1, 1) and {100} walls once D reaches 1 (nodes held by b
 along the edge line until three of one face are on it): at ρ_111 = 0.8665 / 0.8673 / 0.8665
 (D0 = 1.045, D = 0.9997 / 0.9999 / 1.0000, P = 6.4–7.0 GPa) at n = 8 / 12 / 16 over 12 T₁, and at
 0.8659 over 48 T₁ (n = 8), so it ends at D0 = 1.02, ρ_111 = 0.874."""
-TRIAXIAL_LEVEL = 16
+TRIAXIAL_LEVELS = (12, 16)
 NEW_TRIAXIAL_PATHS = {
     "plates_1-1-0": {"rates": "1,1,0", "start": "1,1,2", "to": "0.78", "factor": 1},
     "1-0.2-0.2": {"rates": "1,0.2,0.2", "start": "1,1,1", "to": "0.65", "factor": 2},
@@ -93,8 +98,8 @@ def plan():
     for kind, nu, sy in LATTICE_CASES:
         runs.append((f"{lattice_name(kind, nu, sy)}_P{rate:g}", 12, lattice_arguments(kind, nu, sy, 12, rate), (kind, nu)))
     for path, spec in NEW_TRIAXIAL_PATHS.items():
-        runs.append((triaxial_case_name(path), TRIAXIAL_LEVEL,
-                     triaxial_arguments(path, TRIAXIAL_LEVEL, spec["factor"] * loading), (path, 0.3)))
+        for n in TRIAXIAL_LEVELS:
+            runs.append((triaxial_case_name(path), n, triaxial_arguments(path, n, spec["factor"] * loading), (path, 0.3)))
     return runs
 
 
@@ -211,9 +216,189 @@ def cost(n, periods, rate, log=print):
             f"{seconds[0] / 60:6.1f} min / {seconds[1] / 60:6.1f} min")
     log(f"  total {totals[0] / 3600:.1f} h / {totals[1] / 3600:.1f} h of the 2 cores")
 
+REPORT_BLOCK = "Beyond the simple-cubic cell (printed by `python -m validation.studies.study_fem_lattice add`)"
+"""First line of this plan's block in the dataset README's report (:func:`add` replaces it)."""
+TABLE_DENSITY = (0.6, 0.7, 0.8, 0.9, 1.0, 1.1)
+"""Nominal relative densities D0 of the rows the report prints per case."""
+DIFFERENCE_SHARE = 0.01
+"""Mesh differences are summarised over the rows where a wall carries > 1 % of its final force."""
+
+
+def finished_levels(runs, case, levels):
+    """{n: directory} of the finished runs of ``case`` at ``levels`` in ``runs``."""
+    from validation.fem_data import finished
+
+    return {n: Path(runs) / f"{case}_n{n}" for n in levels if finished(Path(runs) / f"{case}_n{n}")}
+
+
+def wall_names(history):
+    """The walls of a history, lead first as the scene wrote them (``force_<wall>`` columns)."""
+    return [name[len("force_"):] for name in history if name.startswith("force_")]
+
+
+def lead_wall(directory):
+    """Name of the wall that leads the run in ``directory`` (``run.json``; x for the triaxial paths)."""
+    from densecontact import io
+
+    return io.read_run_json(directory)["parameters"]["scene"].get("lead", "x")
+
+
+def level_table(case, histories, lead, slow=None):
+    """The columns of ``convergence_<case>.csv`` for a case run at two levels (and its slow run).
+
+    Per wall w: ``force_<w>_n<N>`` and ``area_<w>_n<N>`` at both levels and their relative
+    difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)|; with the slow run ``slow``
+    (n = 12 over ``RATE_PERIODS``) also ``force_<lead>_n12_P960`` and ``force_<lead>_rate_error``
+    (:func:`validation.fem_data.rate_columns` on the lead wall). ValueError if the levels' rows are
+    not at the same lead-wall position to 1 % of the row spacing."""
+    import numpy as np
+
+    from validation.fem_data import RATE_LEVEL, rate_columns
+
+    coarse, fine = sorted(histories)[:2]
+    position = f"relative_position_{lead}"
+    rho = histories[fine][position]
+    spread = float(np.max(np.abs(histories[coarse][position] - rho))) if rho.shape == histories[coarse][position].shape else np.inf
+    if spread > 0.01 * np.median(np.abs(np.diff(rho))):
+        raise ValueError(f"{case}: the rows of n = {coarse} and {fine} differ by {spread:.1e} in ρ_{lead}; "
+                         "were they loaded alike (--loading-periods, --outputs)?")
+    table = {position: rho, "nominal_relative_density": histories[fine]["nominal_relative_density"]}
+    for wall in wall_names(histories[fine]):
+        for name in (f"force_{wall}", f"area_{wall}"):
+            table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
+    if slow is not None and RATE_LEVEL in histories:
+        columns = rate_columns(rho, histories[RATE_LEVEL][f"force_{lead}"], slow[position], slow[f"force_{lead}"])
+        table.update({name.replace("force_x", f"force_{lead}"): values for name, values in columns.items()})
+    return table
+
+
+def loaded_rows(force):
+    """Rows where ``force`` exceeds ``DIFFERENCE_SHARE`` of its final value."""
+    return force > DIFFERENCE_SHARE * force[-1]
+
+
+def case_block(case, histories, lead, table):
+    """The report lines of one case: forces, areas and densities per wall at the rows nearest
+    ``TABLE_DENSITY`` (finest level), the mesh differences and the loading-rate error if run."""
+    import numpy as np
+
+    from validation.fem_data import RATE_LEVEL, RATE_PERIODS, relative_change
+
+    fine = max(histories)
+    h = histories[fine]
+    walls = wall_names(h)
+    out = [f"\n{case}: levels n = {sorted(histories)}, the file from n = {fine}; walls {', '.join(walls)} (lead {lead})",
+           "  D0      D       " + "".join(f"ρ_{w:<7}" for w in walls) + "".join(f"F_{w} [N]".ljust(11) for w in walls)
+           + "".join(f"A_{w} [mm²]".ljust(12) for w in walls) + "hourglass/internal"]
+    for target in TABLE_DENSITY:
+        i = int(np.argmin(np.abs(h["nominal_relative_density"] - target)))
+        if abs(h["nominal_relative_density"][i] - target) > 0.01:
+            continue
+        out.append(f"  {h['nominal_relative_density'][i]:.4f}  {h['relative_density'][i]:.4f}  "
+                   + "".join(f"{h[f'relative_position_{w}'][i]:.4f}   " for w in walls)
+                   + "".join(f"{h[f'force_{w}'][i]:9.3f}  " for w in walls)
+                   + "".join(f"{h[f'area_{w}'][i] * 1e6:9.4f}   " for w in walls) + f"{h['hourglass_to_internal'][i]:.1%}")
+    if table is not None:
+        coarse = min(histories)
+        for wall in walls:
+            inside = loaded_rows(table[f"force_{wall}_n{fine}"])
+            for name in (f"force_{wall}", f"area_{wall}"):
+                difference = table[f"{name}_difference"][inside]
+                out.append(f"  |{name}(n={fine}) − {name}(n={coarse})|/{name}, rows above {DIFFERENCE_SHARE:.0%} of the "
+                           f"final force: median {np.nanmedian(difference):.2%}, max {np.nanmax(difference):.2%}")
+        rate = f"force_{lead}_rate_error"
+        if rate in table:
+            force, slow = table[f"force_{lead}_n{RATE_LEVEL}"], table[f"force_{lead}_n{RATE_LEVEL}_P{RATE_PERIODS}"]
+            inside = loaded_rows(force)
+            change = relative_change(force[inside], slow[inside])
+            out.append(f"  loading rate, |F_{lead}(n={RATE_LEVEL}, 480 T₁) − F_{lead}(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
+                       f"median {np.median(change):.2%}, max {change.max():.2%}; as the uncertainty "
+                       f"(`{rate}`): median {np.median(table[rate][inside]):.2%}")
+    return out
+
+
+def collect(runs):
+    """Read and check every finished run of the plan in ``runs`` before anything is written.
+
+    Returns (index entries, {case: (finest history rows, convergence table or None)}, report lines)."""
+    import json
+
+    from densecontact import io
+    from validation.fem_data import RATE_LEVEL, RATE_PERIODS
+    from validation.studies.study_fem_dataset import check_loading_time, rows_every
+
+    index, cases, report = [], {}, ["", REPORT_BLOCK,
+                                    "All these cases are held out: no law parameter is fitted to them (validation/REPORT.md §2)."]
+    entries = {}
+    for case, n, arguments, _ in plan():
+        entries.setdefault(case, []).append((n, arguments))
+    for case, levels in entries.items():
+        directories = finished_levels(runs, case, [n for n, _ in levels])
+        for n, arguments in levels:
+            if n not in directories:
+                continue
+            check_loading_time(directories[n], arguments)
+            outcome = json.loads((directories[n] / "outcome.json").read_text())
+            index.append({"case": case, "n": n, "command": command(runs, case, n, arguments),
+                          "wall_time_seconds": round(outcome["wall_time_seconds"], 1), "steps": outcome["steps"],
+                          "warnings": "; ".join(outcome.get("warnings", []))})
+        if not directories or case.endswith(f"_P{RATE_PERIODS:g}"):
+            continue
+        histories = {n: rows_every(io.read_history(d)) for n, d in directories.items()}
+        lead = lead_wall(directories[max(directories)])
+        slow_dir = Path(runs) / f"{case}_P{RATE_PERIODS:g}_n{RATE_LEVEL}"
+        slow = rows_every(io.read_history(slow_dir)) if slow_dir.joinpath("outcome.json").exists() else None
+        table = level_table(case, histories, lead, slow) if len(histories) >= 2 else None
+        cases[case] = (histories[max(histories)], table)
+        report += case_block(case, histories, lead, table)
+        for entry in index:
+            if entry["case"] == case and entry["n"] == max(histories):
+                entry["file"] = f"{case}.csv"
+    return index, cases, report
+
+
+def add(runs, data=None):
+    """Put the plan's finished runs in ``runs`` into the dataset ``data`` (``validation/data/fem``).
+
+    Writes ``<case>.csv`` (every second row of the finest level, as the other cases),
+    ``convergence_<case>.csv`` where two levels are finished (:func:`level_table`), the plan's rows
+    of ``index.csv`` (the other rows kept) and ``README.md`` (its run table from the index, its
+    report with this plan's block, :data:`REPORT_BLOCK`, replaced). Every run is read and checked
+    first, so a failed check writes nothing."""
+    from validation.fem_data import write_csv
+    from validation.studies.study_fem_dataset import (
+        read_entries, read_rate_sentence_and_spacing, read_report, write_index, write_readme)
+
+    data = DATA_DIR if data is None else Path(data)
+    index, cases, block = collect(runs)
+    if not cases:
+        raise ValueError(f"runs={str(runs)!r} holds no finished run of the plan")
+    own = {case for case, *_ in plan()}
+    kept = [entry for entry in read_entries(data) if entry["case"] not in own]
+    report = without_block(read_report(data))
+    rate_sentence, spacing = read_rate_sentence_and_spacing(data)
+    print("\n".join(block))
+    for case, (history, table) in cases.items():
+        write_csv(data / f"{case}.csv", history)
+        if table is not None:
+            write_csv(data / f"convergence_{case}.csv", table)
+    write_index(kept + index, data)
+    write_readme(kept + index, report + block, rate_sentence, spacing, data)
+    print(f"wrote {len(cases)} case files, index.csv and README.md to {data}")
+
+
+def without_block(report):
+    """The dataset README's report lines without this plan's block (it runs to the end)."""
+    if REPORT_BLOCK not in report:
+        return report
+    return report[:report.index(REPORT_BLOCK) - 1]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("action", choices=("commands", "cost"))
+    parser.add_argument("action", choices=("commands", "cost", "add"))
     parser.add_argument("--runs", default=RUNS, help=f"run directory ({RUNS})")
     parser.add_argument("--n", type=int, default=8, help="cost: mesh level of the measurements (8)")
     parser.add_argument("--periods", type=float, default=12.0, help="cost: short loading time [T1] (12)")
@@ -223,6 +408,10 @@ def main():
     if args.action == "commands":
         for case, n, arguments, _ in plan():
             print(command(args.runs, case, n, arguments))
+    elif args.action == "add":
+        from densecontact.cli import run_command
+
+        sys.exit(run_command("study_fem_lattice", lambda: add(args.runs)))
     else:
         cost(args.n, args.periods, args.rate)
 
