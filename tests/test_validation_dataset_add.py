@@ -21,7 +21,7 @@ def tiny_plan():
     """Two coarse levels and a slow run at the coarse level: the plan's shape at a tiny cost."""
     return [(CASE, 4, ARGUMENTS.format(n=4, p=24), ("fcc", 0.3)),
             (CASE, 6, ARGUMENTS.format(n=6, p=24), ("fcc", 0.3)),
-            (f"{CASE}_P960", 4, ARGUMENTS.format(n=4, p=48), ("fcc", 0.3))]
+            (f"{CASE}_P480", 4, ARGUMENTS.format(n=4, p=48), ("fcc", 0.3))]
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +57,7 @@ def test_add_writes_the_finest_level_the_level_differences_and_the_rate_error(ru
     assert after[:len(before)] == before  # the simple-cubic rows as they were
     new = after[len(before):]
     assert [(row["case"], row["n"], row["file"]) for row in new] == [
-        (CASE, 4, ""), (CASE, 6, f"{CASE}.csv"), (f"{CASE}_P960", 4, "")]
+        (CASE, 4, ""), (CASE, 6, f"{CASE}.csv"), (f"{CASE}_P480", 4, "")]
     readme = (data / "README.md").read_text()
     assert readme.count(study_fem_lattice.REPORT_BLOCK) == 1
     assert "levels n = [4, 6], the file from n = 6" in readme
@@ -69,7 +69,7 @@ def test_add_twice_gives_the_same_files_and_extract_keeps_them(runs, data):
     study_fem_lattice.add(runs, data)
     assert {path.name: path.read_bytes() for path in data.iterdir()} == first
     rows, block = study_fem_dataset.lattice_part(data)
-    assert [row["case"] for row in rows] == [CASE, CASE, f"{CASE}_P960"]
+    assert [row["case"] for row in rows] == [CASE, CASE, f"{CASE}_P480"]
     assert block[1] == study_fem_lattice.REPORT_BLOCK
 
 

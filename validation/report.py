@@ -456,6 +456,23 @@ def state_law_verdict(rows):
     return text
 
 
+TRIAXIAL_PATH_TEXT = {
+    "closed_die": "1:0:0 (closed die: the lateral walls held at first contact)",
+    "1-0.5-0.5": "1:0.5:0.5",
+    "1-1-0.5": "1:1:0.5",
+    "plates_1-1-0": "1:1:0 (plates: z never touches)",
+    "1-0.2-0.2": "1:0.2:0.2 (strongly deviatoric)",
+    "closed_die_then_lateral": "1:0:0 then 0:1:1 (the closed die to ρ_x = 0.78, then its lateral walls in to 0.78)",
+}
+
+
+def triaxial_paths_text(rows):
+    """The loading paths of the triaxial ``rows`` in words, in the order they appear."""
+    paths = list(dict.fromkeys(r["path"] for r in rows))
+    named = [TRIAXIAL_PATH_TEXT.get(path, path) for path in paths]
+    return ", ".join(named[:-1]) + " and " + named[-1] if len(named) > 1 else named[0]
+
+
 def triaxial_section(context, report_dir):
     rows, figure, sources = context.triaxial
     if not rows:
@@ -477,15 +494,14 @@ def triaxial_section(context, report_dir):
 
 ### Triaxial paths (ν = 0.3, σy = 100 MPa)
 
-Walls at rates 1:0:0 (closed die: the lateral walls held at first contact), 1:0.5:0.5 and
-1:1:0.5. *local*: each wall on its own, F_k = F_law(w_k) (a stateless or tabulated engine);
+Walls at rates {triaxial_paths_text(rows)}. *local*: each wall on its own, F_k = F_law(w_k) (a stateless or tabulated engine);
 *particle R_eq*: one R_eq from the particle's virial, each face R_eq² σy f(w_k/R_eq); the
 *particle-state law* (`dem_contact.ParticleStateLaw`, docs/model.md §9.5): the particle's contacts
 seen together, a ball of free radius R clipped by its cell with volume conservation over all
 contacts, the state-dependent pressure on indented contacts, the bulge pressure on contacts the
 particle bulges against, and Gurson's porous-cell stress as confinement. Every law is evaluated
 for the FEM's discrete particle (radius s R_p0). Errors over the rows where the fastest wall is at
-ρ ∈ [0.78, 0.98] (closed die [0.6, 0.98]) and that wall's FEM force exceeds 1 % of its largest value.
+ρ ∈ [its final ρ, 0.98] (0.78; closed die 0.6, 1:0.2:0.2 0.65) and the wall's FEM force exceeds 1 % of its largest value.
 
 {state_law_verdict(rows)}
 

@@ -1,22 +1,25 @@
 """Plan of the FEM reference runs beyond the simple-cubic cell (issue 21), and their measured cost.
 
-The dataset's conventions (``validation/fem_data.py``): E = 10 GPa, R_p0 = 0.5 mm,
-m = round(2n/3), ξ = 0.05, a 2 T₁ ramp-up, loading over ``LOADING_PERIODS`` = 480 T₁, a
-loading-rate check at n = 12 over ``RATE_PERIODS`` = 960 T₁. The runs:
+The dataset's conventions (``validation/fem_data.py``: E = 10 GPa, R_p0 = 0.5 mm, m = round(2n/3),
+ξ = 0.05, a 2 T₁ ramp-up), loaded over ``LOADING_PERIODS`` = 240 T₁ (half the simple-cubic cases'
+480 T₁: the hydrostatic loading-rate study in the dataset README measured |ΔF|/F ≤ 0.27 % at n = 12
+and 0.32 % at n = 16 from 120 to 240 T₁, below the 0.5 % criterion, and these walls travel less),
+with the loading-rate check at n = 12 over ``RATE_PERIODS`` = 480 T₁ (``_P480``) for the ν = 0.3,
+σy = 100 MPa lattices (``RATE_CASES``). The runs:
 
 - **Lattice dies** ``lattice_<kind>_nu<ν>_sy<σy>``, kind ∈ {bcc, fcc} × ν ∈ {0.3, 0.49} × σy ∈
   {100, 200} MPa: isotropic compression in the Voronoi cell (``fem_reference.lattice``) to the
   nominal relative density 1.1033 of the simple-cubic cases' end (ρ_nn = 0.851 for bcc, 0.876 for
-  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24 over 480 T₁, and the
-  rate check at n = 12 over 960 T₁ (``_P960``); the levels run are those the time allowed (the
-  dataset README's block says which).
-  Their nearest-neighbour walls travel 0.149 (bcc) and 0.124 R_p0 (fcc), bcc's {100} walls
-  0.172 R_p0, against 0.22 R_p0 of the hydrostatic walls, so 480 T₁ loads them more slowly.
+  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24; the levels run are
+  those the time allowed (the dataset README's block says which). Their nearest-neighbour walls
+  travel 0.149 (bcc) and 0.124 R_p0 (fcc), bcc's {100} walls 0.172 R_p0, against 0.22 R_p0 of the
+  hydrostatic walls, so the same loading time loads them more slowly.
 - **Triaxial paths of the simple-cubic cell** (ν = 0.3, σy = 100 MPa, n = 12 and 16), not
   proportional to those: ``plates_1-1-0`` (walls x, y at equal rates to ρ = 0.78, z free: it
-  starts at 2 R_p0 and never touches; 480 T₁), ``1-0.2-0.2`` (strongly deviatoric, to ρ_x = 0.65, D0 = 0.93; its x wall travels 0.35 R_p0, so 960 T₁ as the closed
-  die's 0.40 R_p0) and ``closed_die_then_lateral`` (the closed die to ρ_x = 0.78, then y and z
-  to 0.78: the final cell of the hydrostatic path by another path; 480 T₁ per stage, 960 T₁).
+  starts at 2 R_p0 and never touches; 240 T₁), ``1-0.2-0.2`` (strongly deviatoric, to ρ_x = 0.65,
+  D0 = 0.93; its x wall travels 0.35 R_p0, so twice the time, as the closed die's 0.40 R_p0) and
+  ``closed_die_then_lateral`` (the closed die to ρ_x = 0.78, then y and z to 0.78: the final cell
+  of the hydrostatic path by another path; 240 T₁ per stage).
 
 **Calibration and held out.** All of these are held out: the law keeps the parameters calibrated
 on the simple-cubic training cases (``validation.cases.TRAINING``), and the new data measure how
@@ -25,13 +28,13 @@ it transfers to 8–14 (bcc) and 12 (fcc) contacts per particle and to non-propo
 ``add`` puts the finished runs into ``validation/data/fem`` (:func:`add`: the finest level's
 history, the two-level differences, the loading-rate check, the index rows and the README block;
 ``study_fem_dataset extract`` keeps them). ``commands`` prints one ``nice -n 15 python -m
-fem_reference …`` line per run (each resumable with ``--resume DIR``); ``cost`` runs every distinct scene at a small mesh level over a short loading,
-and extrapolates the steps and wall time of every run of the plan (dt ∝ the elements' smallest
-V/A_max, steps ∝ loading time), checking the rule against the steps of the dataset's finished
-hydrostatic runs (``validation/data/fem/index.csv``)::
+fem_reference …`` line per run (each resumable with ``--resume DIR``); ``cost`` runs every distinct
+scene at a small mesh level over a short loading, and extrapolates the steps and wall time of every
+run of the plan (dt ∝ the elements' smallest V/A_max, steps ∝ loading time), checking the rule
+against the steps of the dataset's finished hydrostatic runs (``validation/data/fem/index.csv``)::
 
-    python -m validation.studies.study_fem_lattice commands [--runs runs/fem480]
-    python -m validation.studies.study_fem_lattice add [--runs runs/fem480]
+    python -m validation.studies.study_fem_lattice commands [--runs runs/fem]
+    python -m validation.studies.study_fem_lattice add [--runs runs/fem]
     nice -n 10 python -m validation.studies.study_fem_lattice cost [--n 8 --periods 12 --rate 3.7e6]
 """
 
@@ -46,7 +49,7 @@ from pathlib import Path
 from validation.cases import mesh_shell_divisions, triaxial_case_name
 from validation.fem_data import DATA_DIR
 
-RUNS = "runs/fem480"
+RUNS = "runs/fem"
 """Default run directory of the plan (repo-relative, git-ignored)."""
 LATTICE_LEVELS = (12, 16, 24)
 LATTICE_CASES = tuple((kind, nu, sy) for kind in ("bcc", "fcc") for nu in (0.3, 0.49) for sy in (100, 200))
@@ -65,11 +68,12 @@ NEW_TRIAXIAL_PATHS = {
 """The new triaxial paths (CLI arguments) and their loading time in units of ``LOADING_PERIODS``."""
 
 
-def _periods():
-    """(LOADING_PERIODS, RATE_PERIODS) of the dataset."""
-    from validation.fem_data import LOADING_PERIODS, RATE_PERIODS
-
-    return LOADING_PERIODS, RATE_PERIODS
+LOADING_PERIODS = 240
+"""Loading time of the plan's runs [T₁] (the triaxial paths × their factor)."""
+RATE_PERIODS = 2 * LOADING_PERIODS
+"""Loading time of the loading-rate check [T₁] (n = 12)."""
+RATE_CASES = (("bcc", 0.3, 100), ("fcc", 0.3, 100))
+"""The lattice cases with a loading-rate check."""
 
 
 def lattice_name(kind, nu, sy):
@@ -90,12 +94,12 @@ def triaxial_arguments(path, n, periods):
 
 def plan():
     """(case, n, arguments, shape) of every run: ``shape`` names the scene whose cost it scales."""
-    loading, rate = _periods()
+    loading, rate = LOADING_PERIODS, RATE_PERIODS
     runs = []
     for kind, nu, sy in LATTICE_CASES:
         for n in LATTICE_LEVELS:
             runs.append((lattice_name(kind, nu, sy), n, lattice_arguments(kind, nu, sy, n, loading), (kind, nu)))
-    for kind, nu, sy in LATTICE_CASES:
+    for kind, nu, sy in RATE_CASES:
         runs.append((f"{lattice_name(kind, nu, sy)}_P{rate:g}", 12, lattice_arguments(kind, nu, sy, 12, rate), (kind, nu)))
     for path, spec in NEW_TRIAXIAL_PATHS.items():
         for n in TRIAXIAL_LEVELS:
@@ -190,7 +194,8 @@ def dataset_rates(index, elements):
 def cost(n, periods, rate, log=print):
     """Measure the shapes at level ``n`` over ``periods`` T₁ and print the extrapolated steps and wall
     time (at ``rate`` element-steps/s) of every run of the plan."""
-    loading, _ = _periods()
+    from validation.fem_data import LOADING_PERIODS as loading  # the hydrostatic runs' (480 T₁)
+
     log(f"measuring every scene at n = {n} over {periods:g} T₁ (the triaxial paths × their factor):")
     measured = measure(n, periods, log)
     length = {level: smallest_length(level) for level in {n, 12, 16, 24}}
@@ -248,7 +253,7 @@ def level_table(case, histories, lead, slow=None):
 
     Per wall w: ``force_<w>_n<N>`` and ``area_<w>_n<N>`` at both levels and their relative
     difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)|; with the slow run ``slow``
-    (n = 12 over ``RATE_PERIODS``) also ``force_<lead>_n12_P960`` and ``force_<lead>_rate_error``
+    (n = 12 over ``RATE_PERIODS``) also ``force_<lead>_n12_P480`` and ``force_<lead>_rate_error``
     (:func:`validation.fem_data.rate_columns` on the lead wall). ValueError if the levels' rows are
     not at the same lead-wall position to 1 % of the row spacing."""
     import numpy as np
@@ -269,7 +274,8 @@ def level_table(case, histories, lead, slow=None):
             with np.errstate(invalid="ignore", divide="ignore"):
                 table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
     if slow is not None and RATE_LEVEL in histories:
-        columns = rate_columns(rho, histories[RATE_LEVEL][f"force_{lead}"], slow[position], slow[f"force_{lead}"])
+        columns = rate_columns(rho, histories[RATE_LEVEL][f"force_{lead}"], slow[position], slow[f"force_{lead}"],
+                               LOADING_PERIODS, RATE_PERIODS)
         table.update({name.replace("force_x", f"force_{lead}"): values for name, values in columns.items()})
     return table
 
@@ -284,7 +290,7 @@ def case_block(case, histories, lead, table):
     ``TABLE_DENSITY`` (finest level), the mesh differences and the loading-rate error if run."""
     import numpy as np
 
-    from validation.fem_data import RATE_LEVEL, RATE_PERIODS, relative_change
+    from validation.fem_data import RATE_LEVEL, relative_change
 
     fine = max(histories)
     h = histories[fine]
@@ -313,7 +319,7 @@ def case_block(case, histories, lead, table):
             force, slow = table[f"force_{lead}_n{RATE_LEVEL}"], table[f"force_{lead}_n{RATE_LEVEL}_P{RATE_PERIODS}"]
             inside = loaded_rows(force)
             change = relative_change(force[inside], slow[inside])
-            out.append(f"  loading rate, |F_{lead}(n={RATE_LEVEL}, 480 T₁) − F_{lead}(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
+            out.append(f"  loading rate, |F_{lead}(n={RATE_LEVEL}, {LOADING_PERIODS} T₁) − F_{lead}(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
                        f"median {np.median(change):.2%}, max {change.max():.2%}; as the uncertainty "
                        f"(`{rate}`): median {np.median(table[rate][inside]):.2%}")
     return out
@@ -326,7 +332,7 @@ def collect(runs):
     import json
 
     from densecontact import io
-    from validation.fem_data import RATE_LEVEL, RATE_PERIODS
+    from validation.fem_data import RATE_LEVEL
     from validation.studies.study_fem_dataset import check_loading_time, rows_every
 
     index, cases, report = [], {}, ["", REPORT_BLOCK,
