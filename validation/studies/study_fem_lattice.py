@@ -1,11 +1,13 @@
 """Plan of the FEM reference runs beyond the simple-cubic cell (issue 21), and their measured cost.
 
 The dataset's conventions (``validation/fem_data.py``: E = 10 GPa, R_p0 = 0.5 mm, m = round(2n/3),
-ξ = 0.05, a 2 T₁ ramp-up), loaded over ``LOADING_PERIODS`` = 240 T₁ (half the simple-cubic cases'
-480 T₁: the hydrostatic loading-rate study in the dataset README measured |ΔF|/F ≤ 0.27 % at n = 12
-and 0.32 % at n = 16 from 120 to 240 T₁, below the 0.5 % criterion, and these walls travel less),
-with the loading-rate check at n = 12 over ``RATE_PERIODS`` = 480 T₁ (``_P480``) for the ν = 0.3,
-σy = 100 MPa lattices (``RATE_CASES``). The runs:
+ξ = 0.05, a 2 T₁ ramp-up), loaded over ``LOADING_PERIODS`` = 240 T₁, half the simple-cubic cases'
+480 T₁, for the time one session has. The hydrostatic loading-rate study in the dataset README
+measured, from 240 to 480 T₁, |ΔF|/F ≤ 0.21 % (n = 12) and 0.24 % (n = 16) at ν = 0.3, below the
+0.5 % criterion, but 0.92 % at ν = 0.49 (at the pore-closure knee, median 0.03 %), above it; the
+lattice walls travel 0.56–0.78 × the hydrostatic wall's distance in that time, so they load more
+slowly. The loading-rate check at n = 12 over ``RATE_PERIODS`` = 480 T₁ (``_P480``) measures it
+for the ν = 0.3, σy = 100 MPa lattices (``RATE_CASES``); at ν = 0.49 it is not measured. The runs:
 
 - **Lattice dies** ``lattice_<kind>_nu<ν>_sy<σy>``, kind ∈ {bcc, fcc} × ν ∈ {0.3, 0.49} × σy ∈
   {100, 200} MPa: isotropic compression in the Voronoi cell (``fem_reference.lattice``) to the
