@@ -8,7 +8,7 @@ import pytest
 
 from densecontact import io
 from fem_reference.__main__ import scene_from_arguments
-from validation import fem_data
+from validation import fem_data, lattice_comparison
 from validation.fem_data import DATA_DIR, read_csv_columns, read_index
 from validation.studies import study_fem_dataset, study_fem_lattice
 
@@ -53,6 +53,8 @@ def test_add_writes_the_finest_level_the_level_differences_and_the_rate_error(ru
     f_fine, f_coarse = fine["force_110"][::2][loaded], coarse["force_110"][::2][loaded]
     np.testing.assert_allclose(table["force_110_difference"][loaded], np.abs(f_fine - f_coarse) / f_fine, rtol=1e-6)
     assert np.all(np.isfinite(table["force_110_rate_error"][loaded]))
+    band = lattice_comparison.fem_uncertainty(CASE, written, data)["110"]  # what the validation reads
+    np.testing.assert_allclose(band, table["force_110_difference"] + table["force_110_rate_error"])
     after = read_index(data)
     assert after[:len(before)] == before  # the simple-cubic rows as they were
     new = after[len(before):]

@@ -28,6 +28,7 @@ from dem_contact import ParticleStateLaw
 
 from .candidates import DEFAULT_LAW
 from .cases import RADIUS, Case
+from .fem_data import DATA_DIR, convergence
 from .hydrostatic_comparison import write_csv
 from .plotting import pyplot, save
 
@@ -200,6 +201,19 @@ def case_of(case_name, radius_scale=1.0):
     return Case(nu, yield_stress, radius=radius_scale * RADIUS)
 
 
+def fem_uncertainty(name, history, data_dir=None):
+    """{wall: per-row relative uncertainty of the FEM face force} of a dataset case: the difference
+    between its two mesh levels plus, where run, its loading-rate error (``convergence_<name>.csv``,
+    written by ``validation.studies.study_fem_lattice add``); {} if the case has no such table or
+    its rows are not the history's."""
+    table = convergence(name, DATA_DIR if data_dir is None else data_dir)
+    if table is None or len(table["nominal_relative_density"]) != len(history["time"]):
+        return {}
+    rate = next((values for column, values in table.items() if column.endswith("_rate_error")), 0.0)
+    return {column[len("force_"):-len("_difference")]: values + rate
+            for column, values in table.items() if column.startswith("force_") and column.endswith("_difference")}
+
+
 def comparison_rows(histories, calibrations, extra=None):
     """Error rows of every law on every lattice case.
 
@@ -210,7 +224,13 @@ def comparison_rows(histories, calibrations, extra=None):
     rows = []
     for name, (history, source, scale) in histories.items():
         case = case_of(name, scale)
-        rows += error_rows(name, history, case, calibrations, source, (extra or {}).get(name))
+        uncertainty = fem_uncertainty(name, history)
+        for row in error_rows(name, history, case, calibrations, source, (extra or {}).get(name)):
+            band = uncertainty.get(row["wall"])
+            use = used_rows(history, row["wall"], lattice_kind(name))
+            row["fem_uncertainty"] = float(np.nanmedian(band[use])) if band is not None and use.any() else math.nan
+            row["fem_uncertainty_max"] = float(np.nanmax(band[use])) if band is not None and use.any() else math.nan
+            rows.append(row)
     return rows
 
 
