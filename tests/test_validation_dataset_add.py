@@ -56,13 +56,16 @@ def test_add_writes_the_finest_level_the_level_differences_and_the_rate_error(ru
     band = lattice_comparison.fem_uncertainty(CASE, written, data)["110"]  # what the validation reads
     np.testing.assert_allclose(band, table["force_110_difference"] + table["force_110_rate_error"])
     after = read_index(data)
-    assert after[:len(before)] == before  # the simple-cubic rows as they were
-    new = after[len(before):]
+    own = {CASE, f"{CASE}_P480"}
+    assert [row for row in after if row["case"] not in own] == [row for row in before if row["case"] not in own]
+    new = [row for row in after if row["case"] in own]
     assert [(row["case"], row["n"], row["file"]) for row in new] == [
         (CASE, 4, ""), (CASE, 6, f"{CASE}.csv"), (f"{CASE}_P480", 4, "")]
     readme = (data / "README.md").read_text()
     assert readme.count(study_fem_lattice.REPORT_BLOCK) == 1
     assert "levels n = [4, 6], the file from n = 6" in readme
+    symmetry = readme.split("equivalent walls 110, 101, 011: largest force difference ")[1].split()[0]
+    assert float(symmetry) < 1e-10  # the lattice's symmetry, to round-off
 
 
 def test_add_twice_gives_the_same_files_and_extract_keeps_them(runs, data):

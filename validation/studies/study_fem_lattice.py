@@ -227,6 +227,8 @@ REPORT_BLOCK = "Beyond the simple-cubic cell (printed by `python -m validation.s
 """First line of this plan's block in the dataset README's report (:func:`add` replaces it)."""
 TABLE_DENSITY = (0.6, 0.7, 0.8, 0.9, 1.0, 1.1)
 """Nominal relative densities D0 of the rows the report prints per case."""
+EQUIVALENT_WALLS = {"bcc": (("x", "y", "z"),), "fcc": (("110", "101", "011"),)}
+"""Walls of the octant that the lattice's symmetry makes equal (their forces must agree to round-off)."""
 DIFFERENCE_SHARE = 0.01
 """Mesh differences are summarised over the rows where a wall carries > 1 % of its final force."""
 
@@ -297,9 +299,17 @@ def case_block(case, histories, lead, table):
     fine = max(histories)
     h = histories[fine]
     walls = wall_names(h)
-    out = [f"\n{case}: levels n = {sorted(histories)}, the file from n = {fine}; walls {', '.join(walls)} (lead {lead})",
-           "  D0      D       " + "".join(f"ρ_{w:<7}" for w in walls) + "".join(f"F_{w} [N]".ljust(11) for w in walls)
-           + "".join(f"A_{w} [mm²]".ljust(12) for w in walls) + "hourglass/internal"]
+    groups = [group for group in EQUIVALENT_WALLS.get(case.split("_")[1], ()) if set(group) <= set(walls)]
+    shown = [w for w in walls if not any(w in group[1:] for group in groups)]
+    out = [f"\n{case}: levels n = {sorted(histories)}, the file from n = {fine}; walls {', '.join(walls)} (lead {lead})"]
+    for group in groups:
+        forces = np.stack([h[f"force_{w}"] for w in group])
+        spread = np.ptp(forces, axis=0).max() / np.abs(forces).max()
+        out.append(f"  equivalent walls {', '.join(group)}: largest force difference {spread:.1e} of the largest force "
+                   f"(shown: {group[0]})")
+    walls = shown
+    out.append("  D0      D       " + "".join(f"ρ_{w:<7}" for w in walls) + "".join(f"F_{w} [N]".ljust(11) for w in walls)
+               + "".join(f"A_{w} [mm²]".ljust(12) for w in walls) + "hourglass/internal")
     for target in TABLE_DENSITY:
         i = int(np.argmin(np.abs(h["nominal_relative_density"] - target)))
         if abs(h["nominal_relative_density"][i] - target) > 0.01:
