@@ -194,6 +194,16 @@ class WallSchedule:
         return load
 
 
+def _check_stepping(scene):
+    """ValueError unless the scene's model, radius, steps, output interval and loading time are usable."""
+    if not isinstance(scene.model, MdrModel):
+        raise ValueError(f"model must be an MdrModel, got {type(scene.model).__name__}")
+    checks.positive("radius", scene.radius)
+    checks.integer("steps", scene.steps, low=10)
+    checks.integer("output_every", scene.output_every, low=1, high=scene.steps)
+    checks.positive("loading_time", scene.loading_time)
+
+
 @dataclass(frozen=True)
 class MdrScene:
     """One MDR run: model, wall schedule, particle radius [m] and how finely it is stepped."""
@@ -206,14 +216,9 @@ class MdrScene:
     loading_time: float = LOADING_TIME
 
     def __post_init__(self):
-        if not isinstance(self.model, MdrModel):
-            raise ValueError(f"model must be an MdrModel, got {type(self.model).__name__}")
         if not isinstance(self.schedule, WallSchedule):
             raise ValueError(f"schedule must be a WallSchedule, got {type(self.schedule).__name__}")
-        checks.positive("radius", self.radius)
-        checks.integer("steps", self.steps, low=10)
-        checks.integer("output_every", self.output_every, low=1, high=self.steps)
-        checks.positive("loading_time", self.loading_time)
+        _check_stepping(self)
 
     def input(self, tag=0):
         """The LAMMPS input of the scene (text). Its output lines ``MDR_ROW tag step s w_x w_y w_z
@@ -577,14 +582,9 @@ class PlaneScene:
     loading_time: float = LOADING_TIME
 
     def __post_init__(self):
-        if not isinstance(self.model, MdrModel):
-            raise ValueError(f"model must be an MdrModel, got {type(self.model).__name__}")
         if not isinstance(self.walls, PlaneWalls):
             raise ValueError(f"walls must be PlaneWalls, got {type(self.walls).__name__}")
-        checks.positive("radius", self.radius)
-        checks.integer("steps", self.steps, low=10)
-        checks.integer("output_every", self.output_every, low=1, high=self.steps)
-        checks.positive("loading_time", self.loading_time)
+        _check_stepping(self)
 
     def input(self, tag=0):
         """The LAMMPS input of the scene (text). Its output lines ``MDR_ROW tag step s d_1 … d_k
