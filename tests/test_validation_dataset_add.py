@@ -53,8 +53,9 @@ def test_add_writes_the_finest_level_the_level_differences_and_the_rate_error(ru
     f_fine, f_coarse = fine["force_110"][::2][loaded], coarse["force_110"][::2][loaded]
     np.testing.assert_allclose(table["force_110_difference"][loaded], np.abs(f_fine - f_coarse) / f_fine, rtol=1e-6)
     assert np.all(np.isfinite(table["force_110_rate_error"][loaded]))
-    band = lattice_comparison.fem_uncertainty(CASE, written, data)["110"]  # what the validation reads
-    np.testing.assert_allclose(band, table["force_110_difference"] + table["force_110_rate_error"])
+    bands, kind = lattice_comparison.fem_uncertainty(CASE, written, data)  # what the validation reads
+    assert kind == "levels + rate"
+    np.testing.assert_allclose(bands["110"], table["force_110_difference"] + table["force_110_rate_error"])
     after = read_index(data)
     own = {CASE, f"{CASE}_P480"}
     assert [row for row in after if row["case"] not in own] == [row for row in before if row["case"] not in own]
@@ -81,3 +82,13 @@ def test_add_twice_gives_the_same_files_and_extract_keeps_them(runs, data):
 def test_add_without_finished_runs_is_a_value_error(tmp_path, data):
     with pytest.raises(ValueError, match="runs="):
         study_fem_lattice.add(tmp_path, data)
+
+
+def test_one_level_and_the_slow_run_give_the_loading_rate_band_alone(runs, data, monkeypatch):
+    monkeypatch.setattr(study_fem_lattice, "plan", lambda: [tiny_plan()[0], tiny_plan()[2]])
+    study_fem_lattice.add(runs, data)
+    table = read_csv_columns(data / f"convergence_{CASE}.csv")
+    assert "force_110_difference" not in table and "force_110_rate_error" in table
+    bands, kind = lattice_comparison.fem_uncertainty(CASE, read_csv_columns(data / f"{CASE}.csv"), data)
+    assert kind == "rate" and set(bands) == {"110", "101", "011"}
+    np.testing.assert_array_equal(bands["101"], table["force_110_rate_error"])

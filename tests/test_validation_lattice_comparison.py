@@ -103,7 +103,7 @@ def _row(case, wall, law, median, maximum):
 
 def test_report_states_the_goal_and_the_mdr_comparison_face_by_face():
     rows = [{**_row("lattice_bcc_nu0.30_sy100", "111", lc.STATE, 0.03, 0.10), "fem_uncertainty": 0.01,
-             "fem_uncertainty_max": 0.04},
+             "fem_uncertainty_max": 0.04, "fem_uncertainty_kind": "levels + rate"},
             _row("lattice_bcc_nu0.30_sy100", "x", lc.STATE, 0.12, 1.0),
             _row("lattice_bcc_nu0.30_sy100", "y", lc.STATE, 0.12, 1.0),
             _row("lattice_bcc_nu0.30_sy100", "111", f"{lc.LAWS[0]}, local", 0.35, 0.8),
@@ -115,7 +115,7 @@ def test_report_states_the_goal_and_the_mdr_comparison_face_by_face():
     assert "better (median and maximum) on 1 of 2; not on bcc_nu0.30_sy100 x." in text
     assert "median errors 35.0 %–100.0 %" in text
     table = report.lattice_table(rows)
-    assert "| bcc_nu0.30_sy100 | 111 | 1.0 % / 4.0 % | 3.0 % / 10.0 % | 35.0 % / 80.0 % | 5.0 % / 50.0 % |" in table
+    assert "| bcc_nu0.30_sy100 | 111 | 1.0 % / 4.0 % (levels + rate) | 3.0 % / 10.0 % | 35.0 % / 80.0 % | 5.0 % / 50.0 % |" in table
     assert "| bcc_nu0.30_sy100 | x | – | 12.0 % / 100.0 % |" in table  # no convergence table: no band
     assert "| y |" not in table  # one row per family of equivalent faces
     assert len(table.splitlines()) == 4  # header, rule, 111, x

@@ -202,16 +202,20 @@ def case_of(case_name, radius_scale=1.0):
 
 
 def fem_uncertainty(name, history, data_dir=None):
-    """{wall: per-row relative uncertainty of the FEM face force} of a dataset case: the difference
-    between its two mesh levels plus, where run, its loading-rate error (``convergence_<name>.csv``,
-    written by ``validation.studies.study_fem_lattice add``); {} if the case has no such table or
-    its rows are not the history's."""
+    """({wall: per-row relative uncertainty of the FEM face force}, what it holds) of a dataset
+    case: the difference between its two mesh levels plus the loading-rate error of its lead face,
+    where each was run (``convergence_<name>.csv``, written by ``validation.studies.study_fem_lattice
+    add``); what it holds is "levels", "rate" or "levels + rate". ({}, "") if the case has no such
+    table or its rows are not the history's."""
     table = convergence(name, DATA_DIR if data_dir is None else data_dir)
     if table is None or len(table["nominal_relative_density"]) != len(history["time"]):
-        return {}
-    rate = next((values for column, values in table.items() if column.endswith("_rate_error")), 0.0)
-    return {column[len("force_"):-len("_difference")]: values + rate
-            for column, values in table.items() if column.startswith("force_") and column.endswith("_difference")}
+        return {}, ""
+    rate = next((values for column, values in table.items() if column.endswith("_rate_error")), None)
+    levels = {column[len("force_"):-len("_difference")]: values
+              for column, values in table.items() if column.startswith("force_") and column.endswith("_difference")}
+    walls = levels or {column[len("force_"):]: 0.0 for column in history if column.startswith("force_")}
+    kind = " + ".join(part for part, there in (("levels", levels), ("rate", rate is not None)) if there)
+    return {wall: values + (0.0 if rate is None else rate) for wall, values in walls.items()}, kind
 
 
 def comparison_rows(histories, calibrations, extra=None):
@@ -224,9 +228,10 @@ def comparison_rows(histories, calibrations, extra=None):
     rows = []
     for name, (history, source, scale) in histories.items():
         case = case_of(name, scale)
-        uncertainty = fem_uncertainty(name, history)
+        uncertainty, kind = fem_uncertainty(name, history)
         for row in error_rows(name, history, case, calibrations, source, (extra or {}).get(name)):
             band = uncertainty.get(row["wall"])
+            row["fem_uncertainty_kind"] = kind
             use = used_rows(history, row["wall"], lattice_kind(name))
             row["fem_uncertainty"] = float(np.nanmedian(band[use])) if band is not None and use.any() else math.nan
             row["fem_uncertainty_max"] = float(np.nanmax(band[use])) if band is not None and use.any() else math.nan

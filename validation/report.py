@@ -534,7 +534,7 @@ def lattice_table(rows, dense=False):
     for case, wall in lattice_walls(rows):
         entries = [cell.get((case, wall, law)) for law in laws]
         first = next(e for e in entries if e)
-        fem = (f"{_pct(first['fem_uncertainty'])} / {_pct(first['fem_uncertainty_max'])}"
+        fem = (f"{_pct(first['fem_uncertainty'])} / {_pct(first['fem_uncertainty_max'])} ({first['fem_uncertainty_kind']})"
                if np.isfinite(first.get("fem_uncertainty", np.nan)) else "–")
         body.append([case.replace("lattice_", ""), wall, fem]
                     + [f"{_pct(e['median' + suffix])} / {_pct(e['max' + suffix])}" if e else "" for e in entries])
@@ -589,9 +589,9 @@ Each local law sees each face at its own distance (calibrated on the hydrostatic
 cases); the particle-state law takes all the cell's planes at once. Errors |F_law/F_FEM − 1| per
 face family over the rows with the nearest-neighbour faces at ρ ≤ 0.98 and the FEM face force
 above 1 % of its largest value (median / max; CSV: `report/lattice_errors.csv`, every face).
-*FEM uncertainty*: the face force's relative difference between the case's two mesh levels plus its
-loading-rate error where that was run (the dataset's `convergence_<case>.csv`; – where the case
-has one level), over the rows of the window.
+*FEM uncertainty* (median / max over the window): the face force's relative difference between
+the case's two mesh levels (*levels*) plus the loading-rate error of its nearest-neighbour face
+(*rate*), where each was run (the dataset's `convergence_<case>.csv`; – where neither was).
 
 {lattice_verdict(rows)}
 

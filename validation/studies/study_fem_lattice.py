@@ -253,35 +253,40 @@ def lead_wall(directory):
 
 
 def level_table(case, histories, lead, slow=None):
-    """The columns of ``convergence_<case>.csv`` for a case run at two levels (and its slow run).
+    """The columns of ``convergence_<case>.csv``: the case's mesh levels and its slow run, or None
+    if it has neither a second level nor a slow run.
 
-    Per wall w: ``force_<w>_n<N>`` and ``area_<w>_n<N>`` at both levels and their relative
+    With two levels, per wall w: ``force_<w>_n<N>`` and ``area_<w>_n<N>`` at both and their relative
     difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)|; with the slow run ``slow``
-    (n = 12 over ``RATE_PERIODS``) also ``force_<lead>_n12_P480`` and ``force_<lead>_rate_error``
-    (:func:`validation.fem_data.rate_columns` on the lead wall). ValueError if the levels' rows are
-    not at the same lead-wall position to 1 % of the row spacing."""
+    (n = 12 over ``RATE_PERIODS``) ``force_<lead>_n12``, ``force_<lead>_n12_P480`` and
+    ``force_<lead>_rate_error`` (:func:`validation.fem_data.rate_columns` on the lead wall). Rows
+    are those of the finest level. ValueError if the levels' rows are not at the same lead-wall
+    position to 1 % of the row spacing."""
     import numpy as np
 
     from validation.fem_data import RATE_LEVEL, rate_columns
 
-    coarse, fine = sorted(histories)[:2]
+    fine = max(histories)
     position = f"relative_position_{lead}"
     rho = histories[fine][position]
-    spread = float(np.max(np.abs(histories[coarse][position] - rho))) if rho.shape == histories[coarse][position].shape else np.inf
-    if spread > 0.01 * np.median(np.abs(np.diff(rho))):
-        raise ValueError(f"{case}: the rows of n = {coarse} and {fine} differ by {spread:.1e} in ρ_{lead}; "
-                         "were they loaded alike (--loading-periods, --outputs)?")
     table = {position: rho, "nominal_relative_density": histories[fine]["nominal_relative_density"]}
-    for wall in wall_names(histories[fine]):
-        for name in (f"force_{wall}", f"area_{wall}"):
-            table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
+    for coarse in sorted(histories)[:1] if len(histories) > 1 else ():
+        reference = histories[coarse][position]
+        spread = float(np.max(np.abs(reference - rho))) if rho.shape == reference.shape else np.inf
+        if spread > 0.01 * np.median(np.abs(np.diff(rho))):
+            raise ValueError(f"{case}: the rows of n = {coarse} and {fine} differ by {spread:.1e} in ρ_{lead}; "
+                             "were they loaded alike (--loading-periods, --outputs)?")
+        for wall in wall_names(histories[fine]):
+            for name in (f"force_{wall}", f"area_{wall}"):
+                table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    table[f"{name}_difference"] = np.abs(histories[fine][name] - histories[coarse][name]) / np.abs(histories[fine][name])
     if slow is not None and RATE_LEVEL in histories:
-        columns = rate_columns(rho, histories[RATE_LEVEL][f"force_{lead}"], slow[position], slow[f"force_{lead}"],
-                               LOADING_PERIODS, RATE_PERIODS)
+        force = histories[RATE_LEVEL][f"force_{lead}"]
+        table[f"force_{lead}_n{RATE_LEVEL}"] = force
+        columns = rate_columns(rho, force, slow[position], slow[f"force_{lead}"], LOADING_PERIODS, RATE_PERIODS)
         table.update({name.replace("force_x", f"force_{lead}"): values for name, values in columns.items()})
-    return table
+    return table if len(table) > 2 else None
 
 
 def loaded_rows(force):
@@ -320,7 +325,7 @@ def case_block(case, histories, lead, table):
                    + "".join(f"{h[f'area_{w}'][i] * 1e6:9.4f}   " for w in walls) + f"{h['hourglass_to_internal'][i]:.1%}")
     if table is not None:
         coarse = min(histories)
-        for wall in walls:
+        for wall in walls if len(histories) > 1 else ():
             inside = loaded_rows(table[f"force_{wall}_n{fine}"])
             for name in (f"force_{wall}", f"area_{wall}"):
                 difference = table[f"{name}_difference"][inside]
@@ -331,8 +336,9 @@ def case_block(case, histories, lead, table):
             force, slow = table[f"force_{lead}_n{RATE_LEVEL}"], table[f"force_{lead}_n{RATE_LEVEL}_P{RATE_PERIODS}"]
             inside = loaded_rows(force)
             change = relative_change(force[inside], slow[inside])
+            where = table["nominal_relative_density"][inside][np.argmax(change)]
             out.append(f"  loading rate, |F_{lead}(n={RATE_LEVEL}, {LOADING_PERIODS} T₁) − F_{lead}(n={RATE_LEVEL}, {RATE_PERIODS} T₁)|/F: "
-                       f"median {np.median(change):.2%}, max {change.max():.2%}; as the uncertainty "
+                       f"median {np.median(change):.2%}, max {change.max():.2%} at D0 = {where:.3f}; as the uncertainty "
                        f"(`{rate}`): median {np.median(table[rate][inside]):.2%}")
     return out
 
@@ -368,7 +374,7 @@ def collect(runs):
         lead = lead_wall(directories[max(directories)])
         slow_dir = Path(runs) / f"{case}_P{RATE_PERIODS:g}_n{RATE_LEVEL}"
         slow = rows_every(io.read_history(slow_dir)) if slow_dir.joinpath("outcome.json").exists() else None
-        table = level_table(case, histories, lead, slow) if len(histories) >= 2 else None
+        table = level_table(case, histories, lead, slow)
         cases[case] = (histories[max(histories)], table)
         report += case_block(case, histories, lead, table)
         for entry in index:
@@ -381,7 +387,7 @@ def add(runs, data=None):
     """Put the plan's finished runs in ``runs`` into the dataset ``data`` (``validation/data/fem``).
 
     Writes ``<case>.csv`` (every second row of the finest level, as the other cases),
-    ``convergence_<case>.csv`` where two levels are finished (:func:`level_table`), the plan's rows
+    ``convergence_<case>.csv`` where two levels or the slow run are finished (:func:`level_table`), the plan's rows
     of ``index.csv`` (the other rows kept) and ``README.md`` (its run table from the index, its
     report with this plan's block, :data:`REPORT_BLOCK`, replaced). Every run is read and checked
     first, so a failed check writes nothing."""
