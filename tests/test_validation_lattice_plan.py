@@ -19,7 +19,7 @@ def coarse(arguments):
 
 def test_every_planned_run_is_a_valid_scene_with_the_dataset_conventions():
     runs = lattice_plan.plan()
-    assert len(runs) == 8 * 3 + 2 + 3 * 2 and len({(case, n) for case, n, _, _ in runs}) == len(runs)
+    assert len(runs) == 8 * 4 + 2 + 3 * 3 and len({(case, n) for case, n, _, _ in runs}) == len(runs)
     for case, n, arguments, shape in runs:
         scene = coarse(arguments)
         command = lattice_plan.command(lattice_plan.RUNS, case, n, arguments)

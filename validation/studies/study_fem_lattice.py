@@ -12,11 +12,12 @@ for the ν = 0.3, σy = 100 MPa lattices (``RATE_CASES``); at ν = 0.49 it is no
 - **Lattice dies** ``lattice_<kind>_nu<ν>_sy<σy>``, kind ∈ {bcc, fcc} × ν ∈ {0.3, 0.49} × σy ∈
   {100, 200} MPa: isotropic compression in the Voronoi cell (``fem_reference.lattice``) to the
   nominal relative density 1.1033 of the simple-cubic cases' end (ρ_nn = 0.851 for bcc, 0.876 for
-  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24; the levels run are
-  those the time allowed (the dataset README's block says which). Their nearest-neighbour walls
+  fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24, and at n = 8 as the
+  cheap second level whose difference to n = 12 bounds the mesh error from above; the levels run
+  are those the time allowed (the dataset README's block says which). Their nearest-neighbour walls
   travel 0.149 (bcc) and 0.124 R_p0 (fcc), bcc's {100} walls 0.172 R_p0, against 0.22 R_p0 of the
   hydrostatic walls, so the same loading time loads them more slowly.
-- **Triaxial paths of the simple-cubic cell** (ν = 0.3, σy = 100 MPa, n = 12 and 16), not
+- **Triaxial paths of the simple-cubic cell** (ν = 0.3, σy = 100 MPa, n = 8, 12 and 16), not
   proportional to those: ``plates_1-1-0`` (walls x, y at equal rates to ρ = 0.78, z free: it
   starts at 2 R_p0 and never touches; 240 T₁), ``1-0.2-0.2`` (strongly deviatoric, to ρ_x = 0.65,
   D0 = 0.93; its x wall travels 0.35 R_p0, so twice the time, as the closed die's 0.40 R_p0) and
@@ -53,7 +54,7 @@ from validation.fem_data import DATA_DIR
 
 RUNS = "runs/fem"
 """Default run directory of the plan (repo-relative, git-ignored)."""
-LATTICE_LEVELS = (12, 16, 24)
+LATTICE_LEVELS = (8, 12, 16, 24)
 LATTICE_CASES = tuple((kind, nu, sy) for kind in ("bcc", "fcc") for nu in (0.3, 0.49) for sy in (100, 200))
 LATTICE_DENSITY = {("bcc", 0.49): 1.02}
 """Final nominal density where it is not the default 1.1033. BCC at ν = 0.49 inverts an element on
@@ -61,7 +62,7 @@ the edge between the (1, 1, 1) and {100} walls once D reaches 1 (nodes held by b
 along the edge line until three of one face are on it): at ρ_111 = 0.8665 / 0.8673 / 0.8665
 (D0 = 1.045, D = 0.9997 / 0.9999 / 1.0000, P = 6.4–7.0 GPa) at n = 8 / 12 / 16 over 12 T₁, and at
 0.8659 over 48 T₁ (n = 8), so it ends at D0 = 1.02, ρ_111 = 0.874."""
-TRIAXIAL_LEVELS = (12, 16)
+TRIAXIAL_LEVELS = (8, 12, 16)
 NEW_TRIAXIAL_PATHS = {
     "plates_1-1-0": {"rates": "1,1,0", "start": "1,1,2", "to": "0.78", "factor": 1},
     "1-0.2-0.2": {"rates": "1,0.2,0.2", "start": "1,1,1", "to": "0.65", "factor": 2},
@@ -256,7 +257,7 @@ def level_table(case, histories, lead, slow=None):
     """The columns of ``convergence_<case>.csv``: the case's mesh levels and its slow run, or None
     if it has neither a second level nor a slow run.
 
-    With two levels, per wall w: ``force_<w>_n<N>`` and ``area_<w>_n<N>`` at both and their relative
+    With two levels or more, per wall w: ``force_<w>_n<N>`` and ``area_<w>_n<N>`` at the two finest and their relative
     difference ``<q>_difference`` = |q(fine) − q(coarse)|/|q(fine)|; with the slow run ``slow``
     (n = 12 over ``RATE_PERIODS``) ``force_<lead>_n12``, ``force_<lead>_n12_P480`` and
     ``force_<lead>_rate_error`` (:func:`validation.fem_data.rate_columns` on the lead wall). Rows
@@ -270,7 +271,7 @@ def level_table(case, histories, lead, slow=None):
     position = f"relative_position_{lead}"
     rho = histories[fine][position]
     table = {position: rho, "nominal_relative_density": histories[fine]["nominal_relative_density"]}
-    for coarse in sorted(histories)[:1] if len(histories) > 1 else ():
+    for coarse in sorted(histories)[-2:-1]:  # the next finer level
         reference = histories[coarse][position]
         spread = float(np.max(np.abs(reference - rho))) if rho.shape == reference.shape else np.inf
         if spread > 0.01 * np.median(np.abs(np.diff(rho))):
@@ -324,8 +325,8 @@ def case_block(case, histories, lead, table):
                    + "".join(f"{h[f'force_{w}'][i]:9.3f}  " for w in walls)
                    + "".join(f"{h[f'area_{w}'][i] * 1e6:9.4f}   " for w in walls) + f"{h['hourglass_to_internal'][i]:.1%}")
     if table is not None:
-        coarse = min(histories)
-        for wall in walls if len(histories) > 1 else ():
+        coarse = sorted(histories)[-2] if len(histories) > 1 else None
+        for wall in walls if coarse else ():
             inside = loaded_rows(table[f"force_{wall}_n{fine}"])
             for name in (f"force_{wall}", f"area_{wall}"):
                 difference = table[f"{name}_difference"][inside]
