@@ -13,7 +13,8 @@ for the ν = 0.3, σy = 100 MPa lattices (``RATE_CASES``); at ν = 0.49 it is no
   {100, 200} MPa: isotropic compression in the Voronoi cell (``fem_reference.lattice``) to the
   nominal relative density 1.1033 of the simple-cubic cases' end (ρ_nn = 0.851 for bcc, 0.876 for
   fcc; bcc at ν = 0.49 to 1.02, ``LATTICE_DENSITY``), at n = 12, 16 and 24, and at n = 8 as the
-  cheap second level whose difference to n = 12 bounds the mesh error from above; the levels run
+  cheap second level whose difference to n = 12 estimates the mesh error (for an error C hᵖ, the
+  error of n = 12 is the difference × 1/(1.5ᵖ − 1): 2 × for p = 1, 0.8 × for p = 2); the levels run
   are those the time allowed (the dataset README's block says which). Their nearest-neighbour walls
   travel 0.149 (bcc) and 0.124 R_p0 (fcc), bcc's {100} walls 0.172 R_p0, against 0.22 R_p0 of the
   hydrostatic walls, so the same loading time loads them more slowly.
