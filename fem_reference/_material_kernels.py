@@ -43,10 +43,11 @@ def volumetric_energy(J, bulk_modulus, volumetric):
 @numba.njit(**NUMBA_OPTIONS)
 def kirchhoff_update(
     f00, f01, f02, f10, f11, f12, f20, f21, f22, J,
-    plastic_metric, plastic_strain, point,
+    c00, c11, c22, c01, c12, c02,
     shear_modulus, bulk_modulus, yield_stress, volumetric, commit,
 ):
-    """Kirchhoff stress of one material point at deformation gradient F (J = det F > 0).
+    """Kirchhoff stress of one material point at deformation gradient F (J = det F > 0) and plastic
+    state C̄p⁻¹ = (c00, c11, c22, c01, c12, c02) (scalars in and out: no array crosses the call).
 
     Simo & Hughes (1998) Box 9.1 with no hardening, yield on the Kirchhoff stress:
 
@@ -66,21 +67,20 @@ def kirchhoff_update(
     b̄e update) and does not converge; ε̄p from the dissipated energy makes V0 σy ε̄p the plastic work, as
     τ : d_p = σy dε̄p/dt for perfect plasticity on the Kirchhoff stress.
 
-    With ``commit`` the point's C̄p⁻¹ = F̄⁻¹ b̄e F̄⁻ᵀ and ε̄p are updated in place after a plastic step.
+    With ``commit``, a plastic step also returns the point's new state C̄p⁻¹ = F̄⁻¹ b̄e F̄⁻ᵀ and the
+    increment of ε̄p (:func:`store_point` writes them).
 
     Returns
     -------
-    (τ_xx, τ_yy, τ_zz, τ_xy, τ_yz, τ_xz, tr b̄e) : tuple of float
-        Kirchhoff stress [Pa] and the trace of the (returned) isochoric elastic left Cauchy–Green
-        tensor, used for the stored energy ½μ(tr b̄e − 3).
+    (τ_xx, τ_yy, τ_zz, τ_xy, τ_yz, τ_xz, tr b̄e, changed, Δε̄p, n00, n11, n22, n01, n12, n02)
+        Kirchhoff stress [Pa], the trace of the (returned) isochoric elastic left Cauchy–Green
+        tensor, used for the stored energy ½μ(tr b̄e − 3), and whether the state changed (with
+        ``commit``, a plastic step), then Δε̄p and the new C̄p⁻¹ (else 0 and the state given).
     """
     scale = J ** (-1.0 / 3.0)
     a00, a01, a02 = scale * f00, scale * f01, scale * f02
     a10, a11, a12 = scale * f10, scale * f11, scale * f12
     a20, a21, a22 = scale * f20, scale * f21, scale * f22
-    c = plastic_metric
-    c00, c11, c22 = c[point, 0], c[point, 1], c[point, 2]
-    c01, c12, c02 = c[point, 3], c[point, 4], c[point, 5]
     # m = F̄ C̄p⁻¹, then b = m F̄ᵀ (symmetric)
     m00 = a00 * c00 + a01 * c01 + a02 * c02
     m01 = a00 * c01 + a01 * c11 + a02 * c12
@@ -103,27 +103,41 @@ def kirchhoff_update(
         d00 * d00 + d11 * d11 + d22 * d22 + 2.0 * (b01 * b01 + b12 * b12 + b02 * b02)
     )
     excess = norm - _SQRT_2_3 * yield_stress
+    changed = False
+    increment = 0.0
+    n00, n11, n22, n01, n12, n02 = c00, c11, c22, c01, c12, c02
     if excess > 0.0:
         mu_bar = shear_modulus * mean
-        increment = excess / (2.0 * mu_bar)
-        factor = 1.0 - 2.0 * mu_bar * increment / norm
+        gamma = excess / (2.0 * mu_bar)
+        factor = 1.0 - 2.0 * mu_bar * gamma / norm
         d00, d11, d22 = factor * d00, factor * d11, factor * d22
         b01, b12, b02 = factor * b01, factor * b12, factor * b02
         trial_mean = mean
         mean = unit_determinant_trace(d00, d11, d22, b01, b12, b02, trial_mean)
         b00, b11, b22 = d00 + mean, d11 + mean, d22 + mean
         if commit:
-            _store_plastic_metric(
-                a00, a01, a02, a10, a11, a12, a20, a21, a22,
-                b00, b11, b22, b01, b12, b02, plastic_metric, point,
+            n00, n11, n22, n01, n12, n02 = _plastic_metric(
+                a00, a01, a02, a10, a11, a12, a20, a21, a22, b00, b11, b22, b01, b12, b02,
             )
             released = 1.5 * shear_modulus * (trial_mean - mean) - excess * excess / (4.0 * mu_bar)
-            plastic_strain[point] += released / yield_stress
+            increment = released / yield_stress
+            changed = True
     p = volumetric_kirchhoff_pressure(J, bulk_modulus, volumetric)
     mu = shear_modulus
     return (
         p + mu * d00, p + mu * d11, p + mu * d22, mu * b01, mu * b12, mu * b02, 3.0 * mean,
+        changed, increment, n00, n11, n22, n01, n12, n02,
     )
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def store_point(plastic_metric, plastic_strain, point, changed, increment, n00, n11, n22, n01, n12, n02):
+    """Write a committed plastic step of :func:`kirchhoff_update` (``changed``) into the state arrays
+    (call it only where the state changed: an array argument costs a reference count per call)."""
+    if changed:
+        plastic_metric[point, 0], plastic_metric[point, 1], plastic_metric[point, 2] = n00, n11, n22
+        plastic_metric[point, 3], plastic_metric[point, 4], plastic_metric[point, 5] = n01, n12, n02
+        plastic_strain[point] += increment
 
 
 @numba.njit(**NUMBA_OPTIONS)
@@ -156,11 +170,8 @@ def cofactor(a00, a01, a02, a10, a11, a12, a20, a21, a22):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def _store_plastic_metric(
-    a00, a01, a02, a10, a11, a12, a20, a21, a22,
-    b00, b11, b22, b01, b12, b02, plastic_metric, point,
-):
-    """Write C̄p⁻¹ = F̄⁻¹ b̄e F̄⁻ᵀ for the point (F̄ given by its nine components a_ij, det F̄ = 1)."""
+def _plastic_metric(a00, a01, a02, a10, a11, a12, a20, a21, a22, b00, b11, b22, b01, b12, b02):
+    """C̄p⁻¹ = F̄⁻¹ b̄e F̄⁻ᵀ (six components) for F̄ given by its nine components a_ij (det F̄ = 1)."""
     c00, c01, c02, c10, c11, c12, c20, c21, c22, det = cofactor(a00, a01, a02, a10, a11, a12, a20, a21, a22)
     inv = 1.0 / det  # F̄⁻¹ = (cof F̄)ᵀ / det F̄
     i00, i01, i02 = c00 * inv, c10 * inv, c20 * inv
@@ -175,12 +186,14 @@ def _store_plastic_metric(
     n20 = i20 * b00 + i21 * b01 + i22 * b02
     n21 = i20 * b01 + i21 * b11 + i22 * b12
     n22 = i20 * b02 + i21 * b12 + i22 * b22
-    plastic_metric[point, 0] = n00 * i00 + n01 * i01 + n02 * i02
-    plastic_metric[point, 1] = n10 * i10 + n11 * i11 + n12 * i12
-    plastic_metric[point, 2] = n20 * i20 + n21 * i21 + n22 * i22
-    plastic_metric[point, 3] = n00 * i10 + n01 * i11 + n02 * i12
-    plastic_metric[point, 4] = n10 * i20 + n11 * i21 + n12 * i22
-    plastic_metric[point, 5] = n00 * i20 + n01 * i21 + n02 * i22
+    return (
+        n00 * i00 + n01 * i01 + n02 * i02,
+        n10 * i10 + n11 * i11 + n12 * i12,
+        n20 * i20 + n21 * i21 + n22 * i22,
+        n00 * i10 + n01 * i11 + n02 * i12,
+        n10 * i20 + n11 * i21 + n12 * i22,
+        n00 * i20 + n01 * i21 + n02 * i22,
+    )
 
 
 @numba.njit(**NUMBA_OPTIONS)
@@ -199,11 +212,14 @@ def material_points(
         if not J > 0.0:
             bad += 1
             continue
+        c = plastic_metric
         tau = kirchhoff_update(
             f[0, 0], f[0, 1], f[0, 2], f[1, 0], f[1, 1], f[1, 2], f[2, 0], f[2, 1], f[2, 2], J,
-            plastic_metric, plastic_strain, i,
+            c[i, 0], c[i, 1], c[i, 2], c[i, 3], c[i, 4], c[i, 5],
             shear_modulus, bulk_modulus, yield_stress, volumetric, commit,
         )
         for k in range(6):
             stress[i, k] = tau[k]
+        if tau[7]:
+            store_point(plastic_metric, plastic_strain, i, *tau[7:])
     return bad
