@@ -37,13 +37,13 @@ BLOCK = 512  # elements per work item of the threads
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def polar_rotation(f00, f01, f02, f10, f11, f12, f20, f21, f22):
-    """Rotation R of the polar decomposition F = R U, by Newton's iteration R ← ½(R + R⁻ᵀ)."""
+def polar_rotation(
+    f00, f01, f02, f10, f11, f12, f20, f21, f22, c00, c01, c02, c10, c11, c12, c20, c21, c22, det,
+):
+    """Rotation R of the polar decomposition F = R U, by Newton's iteration R ← ½(R + R⁻ᵀ), given
+    F, its cofactor c = cof F = det(F) F⁻ᵀ and det F (the element has them: the first step reuses them)."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = f00, f01, f02, f10, f11, f12, f20, f21, f22
     for _ in range(40):
-        c00, c01, c02, c10, c11, c12, c20, c21, c22, det = cofactor(
-            r00, r01, r02, r10, r11, r12, r20, r21, r22
-        )
         half_inv_det = 0.5 / det
         n00, n01, n02 = 0.5 * r00 + half_inv_det * c00, 0.5 * r01 + half_inv_det * c01, 0.5 * r02 + half_inv_det * c02
         n10, n11, n12 = 0.5 * r10 + half_inv_det * c10, 0.5 * r11 + half_inv_det * c11, 0.5 * r12 + half_inv_det * c12
@@ -56,6 +56,9 @@ def polar_rotation(f00, f01, f02, f10, f11, f12, f20, f21, f22):
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = n00, n01, n02, n10, n11, n12, n20, n21, n22
         if not change > 1e-13:  # also stops on NaN
             break
+        c00, c01, c02, c10, c11, c12, c20, c21, c22, det = cofactor(
+            r00, r01, r02, r10, r11, r12, r20, r21, r22
+        )
     return r00, r01, r02, r10, r11, r12, r20, r21, r22
 
 
@@ -140,7 +143,8 @@ def element_block(
     number of them with J = det F ≤ 0 or not finite (nothing is written for those).
 
     ``material`` = (μ, κ, σy); ``hourglass_moduli`` = (M_b, M_c, μ, M_4); ``geometry[e]`` =
-    (V0, 1/a1, 1/a2, 1/a3). With ``with_energy``, ``energies[e]`` = (elastic energy [J],
+    (V0, 1/a1, 1/a2, 1/a3); ``offsets[e]`` = H_α (4, 3), or an empty array where every H_α = 0
+    (the γ vectors). With ``with_energy``, ``energies[e]`` = (elastic energy [J],
     hourglass energy [J], exact volume of the displaced element [m³]).
 
     The loop over the elements is inside this function and what it calls per element takes
@@ -148,6 +152,7 @@ def element_block(
     more than the element's arithmetic when the kernel was one call per element.
     """
     mu, kappa, yield_stress = material[0], material[1], material[2]
+    with_offsets = offsets.shape[0] > 0  # H_α = 0 (the γ vectors): an empty array, nothing to add
     bending, coupling, hourglass_shear, mode4 = (
         hourglass_moduli[0], hourglass_moduli[1], hourglass_moduli[2], hourglass_moduli[3]
     )
@@ -155,10 +160,12 @@ def element_block(
     for e in range(start, stop):
         f00 = f11 = f22 = 1.0
         f01 = f02 = f10 = f12 = f20 = f21 = 0.0
-        s1x, s1y, s1z = offsets[e, 0, 0], offsets[e, 0, 1], offsets[e, 0, 2]
-        s2x, s2y, s2z = offsets[e, 1, 0], offsets[e, 1, 1], offsets[e, 1, 2]
-        s3x, s3y, s3z = offsets[e, 2, 0], offsets[e, 2, 1], offsets[e, 2, 2]
-        s4x, s4y, s4z = offsets[e, 3, 0], offsets[e, 3, 1], offsets[e, 3, 2]
+        s1x = s1y = s1z = s2x = s2y = s2z = s3x = s3y = s3z = s4x = s4y = s4z = 0.0
+        if with_offsets:
+            s1x, s1y, s1z = offsets[e, 0, 0], offsets[e, 0, 1], offsets[e, 0, 2]
+            s2x, s2y, s2z = offsets[e, 1, 0], offsets[e, 1, 1], offsets[e, 1, 2]
+            s3x, s3y, s3z = offsets[e, 2, 0], offsets[e, 2, 1], offsets[e, 2, 2]
+            s4x, s4y, s4z = offsets[e, 3, 0], offsets[e, 3, 1], offsets[e, 3, 2]
         for i in range(8):
             node = connectivity[e, i]
             ux, uy, uz = displacement[node, 0], displacement[node, 1], displacement[node, 2]
@@ -203,7 +210,7 @@ def element_block(
         if changed:
             store_point(plastic_metric, plastic_strain, e, changed, increment, n00, n11, n22, n01, n12, n02)
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = polar_rotation(
-            f00, f01, f02, f10, f11, f12, f20, f21, f22
+            f00, f01, f02, f10, f11, f12, f20, f21, f22, c00, c01, c02, c10, c11, c12, c20, c21, c22, J,
         )
         # T = R E0: local hourglass components q = Tᵀ s − E0ᵀ H
         e00, e01, e02 = frames[e, 0, 0], frames[e, 0, 1], frames[e, 0, 2]
@@ -218,22 +225,35 @@ def element_block(
         T20 = r20 * e00 + r21 * e10 + r22 * e20
         T21 = r20 * e01 + r21 * e11 + r22 * e21
         T22 = r20 * e02 + r21 * e12 + r22 * e22
-        h1x, h1y, h1z = offsets[e, 0, 0], offsets[e, 0, 1], offsets[e, 0, 2]
-        h2x, h2y, h2z = offsets[e, 1, 0], offsets[e, 1, 1], offsets[e, 1, 2]
-        h3x, h3y, h3z = offsets[e, 2, 0], offsets[e, 2, 1], offsets[e, 2, 2]
-        h4x, h4y, h4z = offsets[e, 3, 0], offsets[e, 3, 1], offsets[e, 3, 2]
-        q11 = T00 * s1x + T10 * s1y + T20 * s1z - (e00 * h1x + e10 * h1y + e20 * h1z)
-        q12 = T01 * s1x + T11 * s1y + T21 * s1z - (e01 * h1x + e11 * h1y + e21 * h1z)
-        q13 = T02 * s1x + T12 * s1y + T22 * s1z - (e02 * h1x + e12 * h1y + e22 * h1z)
-        q21 = T00 * s2x + T10 * s2y + T20 * s2z - (e00 * h2x + e10 * h2y + e20 * h2z)
-        q22 = T01 * s2x + T11 * s2y + T21 * s2z - (e01 * h2x + e11 * h2y + e21 * h2z)
-        q23 = T02 * s2x + T12 * s2y + T22 * s2z - (e02 * h2x + e12 * h2y + e22 * h2z)
-        q31 = T00 * s3x + T10 * s3y + T20 * s3z - (e00 * h3x + e10 * h3y + e20 * h3z)
-        q32 = T01 * s3x + T11 * s3y + T21 * s3z - (e01 * h3x + e11 * h3y + e21 * h3z)
-        q33 = T02 * s3x + T12 * s3y + T22 * s3z - (e02 * h3x + e12 * h3y + e22 * h3z)
-        q41 = T00 * s4x + T10 * s4y + T20 * s4z - (e00 * h4x + e10 * h4y + e20 * h4z)
-        q42 = T01 * s4x + T11 * s4y + T21 * s4z - (e01 * h4x + e11 * h4y + e21 * h4z)
-        q43 = T02 * s4x + T12 * s4y + T22 * s4z - (e02 * h4x + e12 * h4y + e22 * h4z)
+        q11 = T00 * s1x + T10 * s1y + T20 * s1z
+        q12 = T01 * s1x + T11 * s1y + T21 * s1z
+        q13 = T02 * s1x + T12 * s1y + T22 * s1z
+        q21 = T00 * s2x + T10 * s2y + T20 * s2z
+        q22 = T01 * s2x + T11 * s2y + T21 * s2z
+        q23 = T02 * s2x + T12 * s2y + T22 * s2z
+        q31 = T00 * s3x + T10 * s3y + T20 * s3z
+        q32 = T01 * s3x + T11 * s3y + T21 * s3z
+        q33 = T02 * s3x + T12 * s3y + T22 * s3z
+        q41 = T00 * s4x + T10 * s4y + T20 * s4z
+        q42 = T01 * s4x + T11 * s4y + T21 * s4z
+        q43 = T02 * s4x + T12 * s4y + T22 * s4z
+        if with_offsets:
+            h1x, h1y, h1z = offsets[e, 0, 0], offsets[e, 0, 1], offsets[e, 0, 2]
+            h2x, h2y, h2z = offsets[e, 1, 0], offsets[e, 1, 1], offsets[e, 1, 2]
+            h3x, h3y, h3z = offsets[e, 2, 0], offsets[e, 2, 1], offsets[e, 2, 2]
+            h4x, h4y, h4z = offsets[e, 3, 0], offsets[e, 3, 1], offsets[e, 3, 2]
+            q11 -= e00 * h1x + e10 * h1y + e20 * h1z
+            q12 -= e01 * h1x + e11 * h1y + e21 * h1z
+            q13 -= e02 * h1x + e12 * h1y + e22 * h1z
+            q21 -= e00 * h2x + e10 * h2y + e20 * h2z
+            q22 -= e01 * h2x + e11 * h2y + e21 * h2z
+            q23 -= e02 * h2x + e12 * h2y + e22 * h2z
+            q31 -= e00 * h3x + e10 * h3y + e20 * h3z
+            q32 -= e01 * h3x + e11 * h3y + e21 * h3z
+            q33 -= e02 * h3x + e12 * h3y + e22 * h3z
+            q41 -= e00 * h4x + e10 * h4y + e20 * h4z
+            q42 -= e01 * h4x + e11 * h4y + e21 * h4z
+            q43 -= e02 * h4x + e12 * h4y + e22 * h4z
         volume = geometry[e, 0]
         Q11, Q12, Q13, Q21, Q22, Q23, Q31, Q32, Q33, Q41, Q42, Q43, hourglass_energy = hourglass_forces(
             q11, q12, q13, q21, q22, q23, q31, q32, q33, q41, q42, q43,

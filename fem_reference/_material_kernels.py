@@ -213,13 +213,13 @@ def material_points(
             bad += 1
             continue
         c = plastic_metric
-        tau = kirchhoff_update(
+        t00, t11, t22, t01, t12, t02, _, changed, increment, n00, n11, n22, n01, n12, n02 = kirchhoff_update(
             f[0, 0], f[0, 1], f[0, 2], f[1, 0], f[1, 1], f[1, 2], f[2, 0], f[2, 1], f[2, 2], J,
             c[i, 0], c[i, 1], c[i, 2], c[i, 3], c[i, 4], c[i, 5],
             shear_modulus, bulk_modulus, yield_stress, volumetric, commit,
         )
-        for k in range(6):
-            stress[i, k] = tau[k]
-        if tau[7]:
-            store_point(plastic_metric, plastic_strain, i, *tau[7:])
+        stress[i, 0], stress[i, 1], stress[i, 2] = t00, t11, t22
+        stress[i, 3], stress[i, 4], stress[i, 5] = t01, t12, t02
+        if changed:
+            store_point(plastic_metric, plastic_strain, i, changed, increment, n00, n11, n22, n01, n12, n02)
     return bad

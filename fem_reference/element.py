@@ -80,6 +80,8 @@ class ElementReference:
         )
         if stabilisation == "gamma":
             self.offsets[:] = 0.0  # γ_α · X_j = 0 exactly; the computed residue is round-off
+        # what the element kernel reads: nothing where H_α = 0 (it then skips the offset terms)
+        self.kernel_offsets = self.offsets if stabilisation == "h" else np.zeros((0, 4, 3))
         self.geometry = np.ascontiguousarray(
             np.column_stack([self.volumes, 1.0 / self.half_lengths])
         )
@@ -138,7 +140,7 @@ class Solid:
         after the displacement."""
         r = self.reference
         return (
-            self.mesh.points, r.cells, r.gradients, r.stabilisation_vectors, r.frames, r.offsets, r.geometry,
+            self.mesh.points, r.cells, r.gradients, r.stabilisation_vectors, r.frames, r.kernel_offsets, r.geometry,
             self.state.plastic_metric, self.state.plastic_strain,
             self._material_parameters, self._hourglass_moduli, self.material.volumetric_code,
         )
