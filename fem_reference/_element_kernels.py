@@ -332,17 +332,32 @@ def element_pass(
     geometry, plastic_metric, plastic_strain, material, hourglass_moduli, volumetric, commit,
     forces, energies, with_energy,
 ):
-    """Forces of all elements, the threads over blocks of :data:`BLOCK` elements
+    """Forces of all elements, the threads over blocks of :data:`BLOCK` elements in a spread order
     (:func:`element_block`); returns the number of elements with J ≤ 0 or non-finite J."""
     n = connectivity.shape[0]
+    blocks = (n + BLOCK - 1) // BLOCK
+    stride = _spread_stride(blocks)
     bad = 0
-    for block in numba.prange((n + BLOCK - 1) // BLOCK):
+    # prange gives each thread a contiguous range of i; block i·stride mod blocks spreads every
+    # such range over the mesh (the plastic elements, which cost more, lie together near the walls)
+    for i in numba.prange(blocks):
+        block = (i * stride) % blocks
         bad += element_block(
             block * BLOCK, min(n, (block + 1) * BLOCK), points, displacement, connectivity, gradients,
             stabilisation_vectors, frames, offsets, geometry, plastic_metric, plastic_strain, material,
             hourglass_moduli, volumetric, commit, forces, energies, with_energy,
         )
     return bad
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _spread_stride(count):
+    """The integer nearest to count/φ (φ the golden ratio) that is coprime to ``count``: i ↦ i·stride
+    mod count is then a permutation that spreads any run of consecutive i evenly over 0 … count − 1."""
+    stride = max(1, int(round(count * 0.6180339887498949)))
+    while math.gcd(stride, count) != 1:
+        stride += 1
+    return stride
 
 
 @numba.njit(**NUMBA_OPTIONS)

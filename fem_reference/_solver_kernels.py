@@ -275,7 +275,11 @@ def node_pass(
     impulse = 1.0 / dt_mean + 0.5 * damping
     for node in numba.prange(masses.shape[0]):
         m = masses[node]
-        fx, fy, fz = node_force(element_forces, node_offsets, node_slots, node)
+        fx = fy = fz = 0.0
+        for slot in node_slots[node_offsets[node]:node_offsets[node + 1]]:  # node_force inline: no call per node
+            fx += element_forces[slot, 0]
+            fy += element_forces[slot, 1]
+            fz += element_forces[slot, 2]
         for axis in range(3):  # the per-dof update as in node_pass_oblique, inline: this is the hot loop
             f = fx if axis == 0 else (fy if axis == 1 else fz)
             old = velocity[node, axis]
@@ -329,7 +333,11 @@ def node_pass_oblique(
     closest, oblique = (1.0 - 1e-9) * closest * closest, (1.0 - 1e-9) * oblique * oblique  # squared, safe
     for node in numba.prange(masses.shape[0]):
         m = masses[node]
-        fx, fy, fz = node_force(element_forces, node_offsets, node_slots, node)
+        fx = fy = fz = 0.0
+        for slot in node_slots[node_offsets[node]:node_offsets[node + 1]]:  # node_force inline: no call per node
+            fx += element_forces[slot, 0]
+            fy += element_forces[slot, 1]
+            fz += element_forces[slot, 2]
         f0, f1, f2 = fixed[node, 0], fixed[node, 1], fixed[node, 2]
         w0 = 0.0 if f0 else (shrink * velocity[node, 0] - dt_mean * fx / m) * grow
         w1 = 0.0 if f1 else (shrink * velocity[node, 1] - dt_mean * fy / m) * grow
