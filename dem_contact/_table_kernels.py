@@ -39,10 +39,18 @@ T_START, T_END, INVERSE_STEP, N_INTERVALS, NODE_OFFSET = 0, 1, 2, 3, 4
 @numba.njit(**INLINE_OPTIONS)
 def tabulated_scaled_force(table, rho):
     """Phi(rho) and dPhi/drho from the table (cubic Hermite in t = sqrt(1 - rho))."""
+    value, numerator, denominator = tabulated_scaled_force_parts(table, rho)
+    return value, numerator / denominator
+
+
+@numba.njit(**INLINE_OPTIONS)
+def tabulated_scaled_force_parts(table, rho):
+    """``(Phi, n, e)`` with dPhi/drho = n / e: :func:`tabulated_scaled_force` without its division,
+    so that an engine combining two sides divides once (``e = 2 t`` on the table, 1 elsewhere)."""
     if rho >= 1.0:
-        return 0.0, 0.0
+        return 0.0, 0.0, 1.0
     if rho <= table[1]:
-        return table[2] + table[3] * (rho - table[1]), table[3]
+        return table[2] + table[3] * (rho - table[1]), table[3], 1.0
     t = math.sqrt(1.0 - rho)
     # every index below is clamped at 0: numba then drops its negative-index wrap-around code
     n_cells = max(int(table[4]), 1)
@@ -63,7 +71,7 @@ def tabulated_scaled_force(table, rho):
     cubic = slope0 + slope1 - 2.0 * difference
     value = value0 + s * (slope0 + s * (quadratic + s * cubic))
     dvalue_ds = slope0 + s * (2.0 * quadratic + 3.0 * s * cubic)
-    return value, -dvalue_ds * inverse_step / (2.0 * t)
+    return value, -dvalue_ds * inverse_step, 2.0 * t
 
 
 @numba.njit(**INLINE_OPTIONS)

@@ -96,7 +96,10 @@ def pair_geometry(s, radius, lengths, i, j):
 def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighbours, lo, hi,
                         stiffness_factor, forces, stiffness):
     """The rows lo:hi of :func:`contact_forces` for the plain case: normal forces of a law without
-    per-contact or per-particle state, no damping dashpot, no friction, nothing recorded."""
+    per-contact or per-particle state, no damping dashpot, no friction, nothing recorded. The
+    tabulated Frenning law takes ``engine.tabulated_pair_force_per_distance`` (F/d with three
+    divisions per pair instead of seven), every other law ``engine.pair_force``."""
+    tabulated = law_id == engine.FRENNING_TABULATED
     for i in range(lo, hi):
         fx = 0.0
         fy = 0.0
@@ -112,8 +115,11 @@ def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighb
             if d2 >= reach * reach:
                 continue
             d = math.sqrt(d2)
-            f_n, k_n, _, _, _ = engine.pair_force(law_id, params, table, d, r_i, r_j, r_i, r_j, 0.0)
-            scale = f_n / d
+            if tabulated:
+                scale, k_n = engine.tabulated_pair_force_per_distance(table, d, 1.0 / d, r_i, r_j)
+            else:
+                f_n, k_n, _, _, _ = engine.pair_force(law_id, params, table, d, r_i, r_j, r_i, r_j, 0.0)
+                scale = f_n / d
             gx = scale * dx
             gy = scale * dy
             gz = scale * dz
