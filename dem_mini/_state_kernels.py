@@ -69,9 +69,11 @@ def _planes(s, radius, lengths, adj_start, adj_other, i, normals, distances):
     """Planes of particle i: unit normals towards its listed neighbours, radical-plane distances."""
     count = 0
     r_i = radius[i]
+    sx, sy, sz = s[i, 0], s[i, 1], s[i, 2]
+    lx, ly, lz = lengths[0], lengths[1], lengths[2]
     for q in range(adj_start[i], adj_start[i + 1]):
         j = adj_other[q]
-        dx, dy, dz = step._separation(s, lengths, i, j)
+        dx, dy, dz = step._separation_from(s, j, sx, sy, sz, lx, ly, lz)
         d = max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-12 * (r_i + radius[j]))
         normals[count, 0], normals[count, 1], normals[count, 2] = dx / d, dy / d, dz / d
         distances[count] = engine.radical_plane_distance(d, r_i, radius[j])
@@ -142,9 +144,11 @@ def particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_
 @numba.njit(**NUMBA_OPTIONS)
 def _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, side_area, stiffness_scale,
                bulk_scale, lo, hi, contact_force, forces, stiffness):
+    lx, ly, lz = lengths[0], lengths[1], lengths[2]
     for i in range(lo, hi):
         fx = fy = fz = 0.0
         k_sum = 0.0
+        sx, sy, sz = s[i, 0], s[i, 1], s[i, 2]
         for p in range(start[i], start[i + 1]):
             q_i, q_j = pair_slots[p, 0], pair_slots[p, 1]
             f_n = 0.5 * (side_force[q_i] + side_force[q_j])
@@ -152,7 +156,7 @@ def _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, si
             if f_n <= 0.0:
                 continue
             j = neighbours[p]
-            dx, dy, dz = step._separation(s, lengths, i, j)
+            dx, dy, dz = step._separation_from(s, j, sx, sy, sz, lx, ly, lz)
             d = math.sqrt(dx * dx + dy * dy + dz * dz)
             gx, gy, gz = f_n * dx / d, f_n * dy / d, f_n * dz / d
             fx -= gx

@@ -86,6 +86,15 @@ def _separation(s, lengths, i, j):
 
 
 @numba.njit(**INLINE_OPTIONS)
+def _separation_from(s, j, sx, sy, sz, lx, ly, lz):
+    """:func:`_separation` with particle i's coordinates and the cell lengths held in registers by
+    the caller: the pair loops store forces into arrays numba cannot prove distinct from ``s`` and
+    ``lengths``, so otherwise it reloads all six values for every pair (12 % of a Hertz pass)."""
+    return (_nearest_image(s[j, 0] - sx) * lx, _nearest_image(s[j, 1] - sy) * ly,
+            _nearest_image(s[j, 2] - sz) * lz)
+
+
+@numba.njit(**INLINE_OPTIONS)
 def pair_geometry(s, radius, lengths, i, j):
     """``(dx, dy, dz, d, R_i + R_j)`` of a pair: minimum-image separation [m], distance, reach."""
     dx, dy, dz = _separation(s, lengths, i, j)
@@ -100,15 +109,17 @@ def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighb
     tabulated Frenning law takes ``engine.tabulated_pair_force_per_distance`` (F/d with three
     divisions per pair instead of seven), every other law ``engine.pair_force``."""
     tabulated = law_id == engine.FRENNING_TABULATED
+    lx, ly, lz = lengths[0], lengths[1], lengths[2]
     for i in range(lo, hi):
         fx = 0.0
         fy = 0.0
         fz = 0.0
         k_sum = 0.0
         r_i = radius[i]
+        sx, sy, sz = s[i, 0], s[i, 1], s[i, 2]
         for p in range(start[i], start[i + 1]):
             j = neighbours[p]
-            dx, dy, dz = _separation(s, lengths, i, j)
+            dx, dy, dz = _separation_from(s, j, sx, sy, sz, lx, ly, lz)
             d2 = dx * dx + dy * dy + dz * dz
             r_j = radius[j]
             reach = r_i + r_j
@@ -148,6 +159,7 @@ def _block_forces(law_id, params, table, s, u, omega, radius, req, mass, lengths
     with_friction = friction > 0.0
     with_viscous = viscous_ratio > 0.0
     stiffness_factor = 1.0 + 3.5 * tangential_ratio if with_friction else 1.0
+    lx, ly, lz = lengths[0], lengths[1], lengths[2]
     for i in range(lo, hi):
         fx = 0.0
         fy = 0.0
@@ -160,9 +172,10 @@ def _block_forces(law_id, params, table, s, u, omega, radius, req, mass, lengths
         dvir = 0.0
         r_i = radius[i]
         req_i = req[i] if with_req else r_i
+        sx, sy, sz = s[i, 0], s[i, 1], s[i, 2]
         for p in range(start[i], start[i + 1]):
             j = neighbours[p]
-            dx, dy, dz = _separation(s, lengths, i, j)
+            dx, dy, dz = _separation_from(s, j, sx, sy, sz, lx, ly, lz)
             d2 = dx * dx + dy * dy + dz * dz
             r_j = radius[j]
             reach = r_i + r_j

@@ -6,7 +6,8 @@ Prints, from one run on this machine:
    (default 8000, mean radius 50 um, 10 % polydispersity) compressed once with the tabulated
    Frenning law to D = 0.85 (``bench_lammps``'s packing, cached in ``--workdir``), a fixed cell
    with Cundall damping 0.7 and one fixed time step for every law: Hertz, the tabulated Frenning
-   law, the per-particle-R_eq Frenning law (exact kernel) and the particle-state law, each on 1 and
+   law, the per-particle-R_eq Frenning law (exact kernel, and its tabulated master curve) and the
+   particle-state law, each on 1 and
    2 numba threads, interleaved (each round times every law and thread count once, so a drift of
    the load hits all), medians of ``--repeats`` rounds, min-max, and every law's step time as a
    multiple of the Hertz step of the same thread count;
@@ -31,7 +32,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from dem_contact import FrenningLaw, HertzLaw, ParticleStateLaw, tabulate
+from dem_contact import FrenningLaw, HertzLaw, ParticleStateLaw, tabulate, tabulate_master_curve
 from dem_mini import Packing, Simulation, compress, random_packing
 from dem_mini import _state_kernels, _step_kernels
 
@@ -46,6 +47,7 @@ def laws():
     return {"Hertz": HertzLaw(E=MATERIAL["E"], nu=MATERIAL["nu"], radius=RADIUS),
             "Frenning tabulated": tabulate(FrenningLaw(**MATERIAL)),
             "Frenning per-particle R_eq": FrenningLaw(**MATERIAL, variant="particle"),
+            "Frenning per-particle R_eq, tabulated": tabulate_master_curve(FrenningLaw(**MATERIAL, variant="particle")),
             "particle state": ParticleStateLaw(**MATERIAL)}
 
 
@@ -87,7 +89,8 @@ def rate(packing, law, threads, steps, dt):
 def law_table(packing, options, dt):
     """Part 1: rates per law and thread count, interleaved; printed as a table."""
     all_laws = laws()
-    steps = {name: options.steps // (10 if law.law_id == 8 else 1) for name, law in all_laws.items()}
+    fewer = {"Frenning per-particle R_eq": 4, "Frenning per-particle R_eq, tabulated": 2, "particle state": 10}  # the slow laws run fewer steps
+    steps = {name: max(options.steps // fewer.get(name, 1), 10) for name in all_laws}
     cases = [(name, threads) for threads in (1, 2) for name in all_laws]
     samples = {case: [] for case in cases}
     for _ in range(options.repeats):
@@ -236,7 +239,7 @@ def scaling(sizes, workdir, repeats):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=8000)
-    parser.add_argument("--steps", type=int, default=1000, help="steps per timing (a tenth for particle state)")
+    parser.add_argument("--steps", type=int, default=1000, help="steps per timing (a quarter for per-particle R_eq, a tenth for particle state)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--workdir", default="runs/bench_dem_laws", help="packing cache and plot")
     parser.add_argument("--profile", action="store_true", help="time the phases of a step")
