@@ -47,16 +47,41 @@ def tabulated_scaled_force(table, rho):
 def tabulated_scaled_force_parts(table, rho):
     """``(Phi, n, e)`` with dPhi/drho = n / e: :func:`tabulated_scaled_force` without its division,
     so that an engine combining two sides divides once (``e = 2 t`` on the table, 1 elsewhere)."""
-    if rho >= 1.0:
-        return 0.0, 0.0, 1.0
-    if rho <= table[1]:
-        return table[2] + table[3] * (rho - table[1]), table[3], 1.0
-    t = math.sqrt(1.0 - rho)
-    # every index below is clamped at 0: numba then drops its negative-index wrap-around code
+    return scaled_force_parts(table, table_header(table), rho)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def table_header(table):
+    """The table's header as a tuple of scalars ``(rho_floor, Phi_floor, slope_floor, n_cells,
+    n_cells / t_floor, first segment offset, last segment offset, sigma_y)``.
+
+    An engine reads it once before its pair loop and passes it to :func:`scaled_force_parts`: in a
+    loop that stores forces, numba cannot prove the table distinct from the force arrays and would
+    otherwise reload and convert the header for every contact side. ``table`` must be a table.
+    """
     n_cells = max(int(table[4]), 1)
     first = HEADER + n_cells
-    last = first + SEGMENT * (int(table[0]) - 1)
-    cell = max(min(int(t * table[5]), n_cells - 1), 0)
+    return (table[1], table[2], table[3], n_cells, table[5], first, first + SEGMENT * (int(table[0]) - 1),
+            table[YIELD_STRESS])
+
+
+@numba.njit(**INLINE_OPTIONS)
+def empty_header():
+    """A :func:`table_header` of the same types for an engine whose law has no table (never read)."""
+    return (0.0, 0.0, 0.0, 1, 0.0, HEADER, HEADER, 0.0)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def scaled_force_parts(table, header, rho):
+    """:func:`tabulated_scaled_force_parts` with the header from :func:`table_header`."""
+    rho_floor, phi_floor, slope_floor, n_cells, cell_scale, first, last, _ = header
+    if rho >= 1.0:
+        return 0.0, 0.0, 1.0
+    if rho <= rho_floor:
+        return phi_floor + slope_floor * (rho - rho_floor), slope_floor, 1.0
+    t = math.sqrt(1.0 - rho)
+    # every index below is clamped at 0: numba then drops its negative-index wrap-around code
+    cell = max(min(int(t * cell_scale), n_cells - 1), 0)
     segment = first + SEGMENT * max(int(table[HEADER + cell]), 0)
     while segment < last and t > table[segment + T_END]:
         segment += SEGMENT

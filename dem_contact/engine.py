@@ -62,11 +62,12 @@ from ._baseline_kernels import contact_circle_force, hertz, thornton_ning
 from ._frenning_kernels import parameter_tuple, side_from_master_curve
 from ._frenning_layout import YIELD_STRESS
 from ._table_kernels import (
-    YIELD_STRESS as TABLE_YIELD_STRESS,
+    empty_header,
     particle_parameters,
+    scaled_force_parts,
+    table_header,
     tabulated_particle_side,
     tabulated_scaled_force,
-    tabulated_scaled_force_parts,
     tabulated_side,
 )
 
@@ -188,27 +189,35 @@ def tabulated_pair_force(table, distance, radius_i, radius_j):
     return 0.5 * (force_i + force_j), -0.5 * (slope_i * r_j + slope_j * r_i) / d
 
 
+tabulated_header = table_header
+"""``tabulated_header(table)``: the scalars of a :class:`dem_contact.TabulatedLaw` table's header,
+for :func:`tabulated_pair_force_per_distance` (read once per pair loop, jitted, inlined)."""
+no_table_header = empty_header
+"""``no_table_header()``: a value of the type of :func:`tabulated_header` for a law without a table."""
+
+
 @numba.njit(**INLINE_OPTIONS)
-def tabulated_pair_force_per_distance(table, distance, inverse_distance, radius_i, radius_j):
+def tabulated_pair_force_per_distance(table, header, distance, inverse_distance, radius_i, radius_j):
     """``(F / d, dF/d(overlap))`` of a :class:`dem_contact.TabulatedLaw` pair in contact, d > 0.
 
     :func:`tabulated_pair_force` rearranged for an engine's pair loop, which needs F/d for the
     force vector and has ``inverse_distance`` = 1/d already: the radical-plane distance (M-38)
     r_i = (d^2 + R_i^2 - R_j^2) / (2 d), both sides' r/R from one reciprocal 1/(R_i R_j), and the
-    stiffness -(1/2)(F_i' r_j + F_j' r_i)/d over one common denominator. Three divisions per pair
-    instead of seven; the values equal :func:`tabulated_pair_force`'s to round-off. The caller
-    ensures 0 < d < R_i + R_j.
+    stiffness -(1/2)(F_i' r_j + F_j' r_i)/d over one common denominator: three divisions per pair
+    instead of seven. ``header`` is :func:`tabulated_header` of ``table``, read once by the caller.
+    The values equal :func:`tabulated_pair_force`'s to round-off. The caller ensures
+    0 < d < R_i + R_j.
     """
-    sigma = table[TABLE_YIELD_STRESS]
+    sigma = header[7]
     if radius_i == radius_j:
-        value, numerator, denominator = tabulated_scaled_force_parts(table, 0.5 * distance / radius_i)
+        value, numerator, denominator = scaled_force_parts(table, header, 0.5 * distance / radius_i)
         return (sigma * radius_i * radius_i * value * inverse_distance,
                 -0.5 * sigma * radius_i * numerator / denominator)
     r_i = (distance * distance + radius_i * radius_i - radius_j * radius_j) * (0.5 * inverse_distance)
     r_j = distance - r_i
     inverse = 1.0 / (radius_i * radius_j)
-    value_i, numerator_i, denominator_i = tabulated_scaled_force_parts(table, r_i * radius_j * inverse)
-    value_j, numerator_j, denominator_j = tabulated_scaled_force_parts(table, r_j * radius_i * inverse)
+    value_i, numerator_i, denominator_i = scaled_force_parts(table, header, r_i * radius_j * inverse)
+    value_j, numerator_j, denominator_j = scaled_force_parts(table, header, r_j * radius_i * inverse)
     force = 0.5 * sigma * (radius_i * radius_i * value_i + radius_j * radius_j * value_j)
     stiffness = (-0.5 * sigma * (radius_i * numerator_i * denominator_j * r_j + radius_j * numerator_j * denominator_i * r_i)
                  * inverse_distance / (denominator_i * denominator_j))

@@ -107,8 +107,10 @@ def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighb
     """The rows lo:hi of :func:`contact_forces` for the plain case: normal forces of a law without
     per-contact or per-particle state, no damping dashpot, no friction, nothing recorded. The
     tabulated Frenning law takes ``engine.tabulated_pair_force_per_distance`` (F/d with three
-    divisions per pair instead of seven), every other law ``engine.pair_force``."""
+    divisions per pair instead of seven, the table's header read once), every other law
+    ``engine.pair_force``."""
     tabulated = law_id == engine.FRENNING_TABULATED
+    header = engine.tabulated_header(table) if tabulated else engine.no_table_header()
     lx, ly, lz = lengths[0], lengths[1], lengths[2]
     for i in range(lo, hi):
         fx = 0.0
@@ -127,7 +129,7 @@ def _normal_forces_only(law_id, params, table, s, radius, lengths, start, neighb
                 continue
             d = math.sqrt(d2)
             if tabulated:
-                scale, k_n = engine.tabulated_pair_force_per_distance(table, d, 1.0 / d, r_i, r_j)
+                scale, k_n = engine.tabulated_pair_force_per_distance(table, header, d, 1.0 / d, r_i, r_j)
             else:
                 f_n, k_n, _, _, _ = engine.pair_force(law_id, params, table, d, r_i, r_j, r_i, r_j, 0.0)
                 scale = f_n / d
