@@ -7,10 +7,9 @@ Prints, from one run on this machine:
    Frenning law to D = 0.85 (``bench_lammps``'s packing, cached in ``--workdir``), a fixed cell
    with Cundall damping 0.7 and one fixed time step for every law: Hertz, the tabulated Frenning
    law, the per-particle-R_eq Frenning law (exact kernel, and its tabulated master curve) and the
-   particle-state law, each on 1 and
-   2 numba threads, interleaved (each round times every law and thread count once, so a drift of
-   the load hits all), medians of ``--repeats`` rounds, min-max, and every law's step time as a
-   multiple of the Hertz step of the same thread count;
+   particle-state law, each on 1 and 2 numba threads, interleaved (each round times every law and
+   thread count once, so a drift of the load hits all), medians of ``--repeats`` rounds, min-max,
+   and every law's step time as a multiple of the Hertz step of the same thread count;
 2. ``--profile``: the time per step of each phase (neighbour rebuild per step it is amortised
    over, drift, forces, per-particle pass, kick, a ``Simulation.measure`` call), each kernel
    called on its own on the same state, 1 thread;
@@ -239,7 +238,8 @@ def scaling(sizes, workdir, repeats):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=8000)
-    parser.add_argument("--steps", type=int, default=1000, help="steps per timing (a quarter for per-particle R_eq, a tenth for particle state)")
+    parser.add_argument("--steps", type=int, default=1000,
+                        help="steps per timing (fewer for the slow laws: a half, a quarter, a tenth)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--workdir", default="runs/bench_dem_laws", help="packing cache and plot")
     parser.add_argument("--profile", action="store_true", help="time the phases of a step")
