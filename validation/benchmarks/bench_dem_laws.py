@@ -13,10 +13,10 @@ Prints, from one run on this machine:
 2. ``--profile``: the time per step of each phase (neighbour rebuild per step it is amortised
    over, drift, forces, per-particle pass, kick, a ``Simulation.measure`` call), each kernel
    called on its own on the same state, 1 thread;
-3. ``--scaling N1,N2,...``: Hertz and tabulated Frenning particle-steps/s against N (loose random
-   packings at D = 0.64 under Hertz; the cost per particle-step depends on the contacts per
-   particle, so the figures compare sizes, not laws), the bytes per particle the simulation holds,
-   and a plot ``scaling.png`` in ``--workdir``.
+3. ``--scaling N1,N2,...``: Hertz and tabulated Frenning particle-steps/s against N (random
+   packings at D = 0.6 squeezed affinely to D = 0.7; the cost per particle-step depends on the
+   contacts per particle, so the figures compare sizes, not laws), the bytes per particle the
+   simulation holds, and a plot ``scaling.png`` in ``--workdir``.
 
 Run::
 
@@ -39,6 +39,7 @@ RADIUS = 50e-6
 PARTICLE_DENSITY = 1500.0
 DAMPING = 0.7
 MATERIAL = {"E": 10e9, "nu": 0.3, "yield_stress": 200e6, "radius": RADIUS}
+SCALING_DENSITY = 0.7
 
 
 def laws():
@@ -77,11 +78,16 @@ def warmed(packing, law, threads, dt):
     return sim
 
 
-def rate(packing, law, threads, steps, dt):
-    """Particle-steps/s of ``steps`` steps of a fixed cell on ``threads`` threads."""
+def rate(packing, law, threads, steps, dt, cpu=None):
+    """Particle-steps/s of ``steps`` steps of a fixed cell on ``threads`` threads (wall clock); with
+    a list ``cpu``, also appends the rate per second of the calling thread's CPU time (on one
+    thread the work runs on the calling thread: a figure that time spent descheduled on a busy
+    machine does not lower)."""
     sim = warmed(packing, law, threads, dt)
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.thread_time()
     sim.advance(steps)
+    if cpu is not None:
+        cpu.append(packing.n * steps / (time.thread_time() - start_cpu))
     return packing.n * steps / (time.perf_counter() - start)
 
 
@@ -90,12 +96,15 @@ def law_table(packing, options, dt):
     all_laws = laws()
     fewer = {"Frenning per-particle R_eq": 4, "Frenning per-particle R_eq, tabulated": 2, "particle state": 10}  # the slow laws run fewer steps
     steps = {name: max(options.steps // fewer.get(name, 1), 10) for name in all_laws}
-    cases = [(name, threads) for threads in (1, 2) for name in all_laws]
+    cases = [(name, threads) for threads in options.threads for name in all_laws]
     samples = {case: [] for case in cases}
+    cpu = {name: [] for name in all_laws if 1 in options.threads}
     for _ in range(options.repeats):
         for name, threads in cases:
-            samples[(name, threads)].append(rate(packing, all_laws[name], threads, steps[name], dt))
+            samples[(name, threads)].append(rate(packing, all_laws[name], threads, steps[name], dt,
+                                                 cpu[name] if threads == 1 else None))
     medians = {case: float(np.median(values)) for case, values in samples.items()}
+    cpu_medians = {name: float(np.median(values)) for name, values in cpu.items()}
     print(f"load average after timing: {os.getloadavg()}")
     print()
     print("| law | threads | steps | Mparticle-step/s (median) | min-max | step time / Hertz step |")
@@ -105,6 +114,16 @@ def law_table(packing, options, dt):
         ratio = medians[("Hertz", threads)] / medians[(name, threads)]
         print(f"| {name} | {threads} | {steps[name]} | {medians[(name, threads)] / 1e6:.3f} | "
               f"{min(values) / 1e6:.3f}-{max(values) / 1e6:.3f} | {ratio:.2f}x |")
+    print()
+    if not cpu:
+        return medians
+    print("One thread, per second of the stepping thread's CPU time (medians of the same runs):")
+    print()
+    print("| law | Mparticle-step per CPU-s | min-max | step CPU time / Hertz step |")
+    print("|---|---|---|---|")
+    for name, values in cpu.items():
+        print(f"| {name} | {cpu_medians[name] / 1e6:.3f} | {min(values) / 1e6:.3f}-{max(values) / 1e6:.3f} | "
+              f"{cpu_medians['Hertz'] / cpu_medians[name]:.2f}x |")
     print()
     return medians
 
@@ -195,7 +214,9 @@ def scaling(sizes, workdir, repeats):
     all_laws = {name: law for name, law in laws().items() if name in ("Hertz", "Frenning tabulated")}
     rows = []
     for n in sizes:
-        packing = random_packing(n, RADIUS, 0.64, seed=2, polydispersity=0.1)
+        loose = random_packing(n, RADIUS, 0.6, seed=2, polydispersity=0.1)
+        scale = (0.6 / SCALING_DENSITY) ** (1.0 / 3.0)  # squeezed affinely: overlapping contacts
+        packing = Packing(loose.positions * scale, loose.radii, loose.lengths * scale)
         numba.set_num_threads(1)
         dt = min(Simulation(packing, law, particle_density=PARTICLE_DENSITY).dt for law in all_laws.values())
         steps = max(20, int(2e7 / n / 10))
@@ -228,7 +249,7 @@ def scaling(sizes, workdir, repeats):
     axis.set_ylim(bottom=0)
     axis.grid(True, which="both", alpha=0.3)
     axis.legend()
-    axis.set_title("dem_mini, D = 0.64, frictionless, 10 % polydisperse")
+    axis.set_title(f"dem_mini, D = {SCALING_DENSITY}, frictionless, 10 % polydisperse")
     figure.tight_layout()
     path = workdir / "scaling.png"
     figure.savefig(path, dpi=120)
@@ -241,6 +262,8 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=1000,
                         help="steps per timing (fewer for the slow laws: a half, a quarter, a tenth)")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--threads", default="1,2", type=lambda text: [int(t) for t in text.split(",")],
+                        help="comma-separated numba thread counts of the law table")
     parser.add_argument("--workdir", default="runs/bench_dem_laws", help="packing cache and plot")
     parser.add_argument("--profile", action="store_true", help="time the phases of a step")
     parser.add_argument("--skip-laws", action="store_true", help="no law table")
