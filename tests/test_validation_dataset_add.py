@@ -1,6 +1,7 @@
 """The dataset's `add` action (validation.studies.study_fem_lattice): tiny lattice runs into a copy
 of the committed dataset, checked file by file against the runs they come from."""
 
+import json
 import shutil
 
 import numpy as np
@@ -92,3 +93,17 @@ def test_one_level_and_the_slow_run_give_the_loading_rate_band_alone(runs, data,
     bands, kind = lattice_comparison.fem_uncertainty(CASE, read_csv_columns(data / f"{CASE}.csv"), data)
     assert kind == "rate" and set(bands) == {"110", "101", "011"}
     np.testing.assert_array_equal(bands["101"], table["force_110_rate_error"])
+
+
+def test_a_run_that_diverged_only_once_its_cell_was_full_is_usable(runs, tmp_path, monkeypatch):
+    stopped = tmp_path / "stopped"
+    shutil.copytree(runs / f"{CASE}_n6", stopped)
+    outcome = json.loads((stopped / "outcome.json").read_text())
+    outcome["status"] = "failed: run stopped at step 9 (t = 1e-6 s): inverted element 3"
+    (stopped / "outcome.json").write_text(json.dumps(outcome))
+    last = io.read_history(stopped)["relative_density"][-1]
+    monkeypatch.setattr(study_fem_lattice, "FULL_CELL", last)
+    assert study_fem_lattice.usable(stopped)
+    monkeypatch.setattr(study_fem_lattice, "FULL_CELL", last + 1e-6)  # diverged before the cell was full
+    assert not study_fem_lattice.usable(stopped)
+    assert study_fem_lattice.usable(runs / f"{CASE}_n6") and not study_fem_lattice.usable(tmp_path)

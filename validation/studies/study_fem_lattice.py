@@ -235,11 +235,28 @@ DIFFERENCE_SHARE = 0.01
 """Mesh differences are summarised over the rows where a wall carries > 1 % of its final force."""
 
 
-def finished_levels(runs, case, levels):
-    """{n: directory} of the finished runs of ``case`` at ``levels`` in ``runs``."""
+FULL_CELL = 0.999
+"""A run that diverges once its cell is this full (D = V/V_cell) still gives its rows up to there."""
+
+
+def usable(directory):
+    """Whether the run in ``directory`` finished, or diverged only after its cell was full
+    (``FULL_CELL``: an element inverts on a cell edge once the pores have closed; the rows before
+    are valid)."""
+    from densecontact import io
     from validation.fem_data import finished
 
-    return {n: Path(runs) / f"{case}_n{n}" for n in levels if finished(Path(runs) / f"{case}_n{n}")}
+    if finished(directory):
+        return True
+    outcome = Path(directory) / "outcome.json"
+    if not outcome.exists() or not json.loads(outcome.read_text())["status"].startswith("failed: run stopped"):
+        return False
+    return bool(io.read_history(directory)["relative_density"][-1] >= FULL_CELL)
+
+
+def finished_levels(runs, case, levels):
+    """{n: directory} of the usable runs (:func:`usable`) of ``case`` at ``levels`` in ``runs``."""
+    return {n: Path(runs) / f"{case}_n{n}" for n in levels if usable(Path(runs) / f"{case}_n{n}")}
 
 
 def wall_names(history):
@@ -349,8 +366,6 @@ def collect(runs):
     """Read and check every finished run of the plan in ``runs`` before anything is written.
 
     Returns (index entries, {case: (finest history rows, convergence table or None)}, report lines)."""
-    import json
-
     from densecontact import io
     from validation.fem_data import RATE_LEVEL
     from validation.studies.study_fem_dataset import check_loading_time, rows_every
@@ -379,6 +394,13 @@ def collect(runs):
         table = level_table(case, histories, lead, slow)
         cases[case] = (histories[max(histories)], table)
         report += case_block(case, histories, lead, table)
+        for n, directory in directories.items():
+            outcome = json.loads((directory / "outcome.json").read_text())
+            if outcome["status"] != "finished":
+                h = histories[n]
+                report.append(f"  n = {n} stopped at D0 = {h['nominal_relative_density'][-1]:.4f} (D = "
+                              f"{h['relative_density'][-1]:.4f}, ρ_{lead} = {h[f'relative_position_{lead}'][-1]:.4f}): "
+                              f"{outcome['status'].removeprefix('failed: ')}; its rows up to there are the case")
         for entry in index:
             if entry["case"] == case and entry["n"] == max(histories):
                 entry["file"] = f"{case}.csv"
