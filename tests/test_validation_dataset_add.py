@@ -107,3 +107,12 @@ def test_a_run_that_diverged_only_once_its_cell_was_full_is_usable(runs, tmp_pat
     monkeypatch.setattr(study_fem_lattice, "FULL_CELL", last + 1e-6)  # diverged before the cell was full
     assert not study_fem_lattice.usable(stopped)
     assert study_fem_lattice.usable(runs / f"{CASE}_n6") and not study_fem_lattice.usable(tmp_path)
+
+
+def test_rows_are_kept_while_the_equivalent_walls_agree():
+    force = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    history = {"time": force, "force_110": force, "force_101": force.copy(), "force_011": force.copy()}
+    assert study_fem_lattice.symmetric_rows(CASE, history) == 5
+    history["force_011"][3] *= 1 + 1e-6  # an element inverting on a cell edge breaks the symmetry
+    assert study_fem_lattice.symmetric_rows(CASE, history) == 3
+    assert study_fem_lattice.symmetric_rows("triaxial_1-0.2-0.2_nu0.30_sy100", history) == 5

@@ -254,6 +254,26 @@ def usable(directory):
     return bool(io.read_history(directory)["relative_density"][-1] >= FULL_CELL)
 
 
+SYMMETRY_TOLERANCE = 1e-9
+"""Largest relative force difference of equivalent walls in a row the dataset keeps."""
+
+
+def symmetric_rows(case, history):
+    """Number of leading rows of ``history`` in which the equivalent walls of the lattice ``case``
+    (``EQUIVALENT_WALLS``) carry the same force to ``SYMMETRY_TOLERANCE`` of their largest; all
+    rows for a case without equivalent walls. A run that inverts an element on a cell edge breaks
+    the symmetry a few rows before it stops."""
+    import numpy as np
+
+    rows = len(history["time"])
+    for group in EQUIVALENT_WALLS.get(case.split("_")[1], ()) if case.startswith("lattice_") else ():
+        forces = np.stack([history[f"force_{w}"] for w in group])
+        scale = np.maximum(np.abs(forces).max(axis=0), np.finfo(float).tiny)
+        broken = np.flatnonzero(np.ptp(forces, axis=0) > SYMMETRY_TOLERANCE * scale)
+        rows = min(rows, int(broken[0]) if broken.size else rows)
+    return rows
+
+
 def finished_levels(runs, case, levels):
     """{n: directory} of the usable runs (:func:`usable`) of ``case`` at ``levels`` in ``runs``."""
     return {n: Path(runs) / f"{case}_n{n}" for n in levels if usable(Path(runs) / f"{case}_n{n}")}
@@ -292,7 +312,8 @@ def level_table(case, histories, lead, slow=None):
     for coarse in sorted(histories)[-2:-1]:  # the next finer level
         reference = histories[coarse][position]
         spread = float(np.max(np.abs(reference - rho))) if rho.shape == reference.shape else np.inf
-        if spread > 0.01 * np.median(np.abs(np.diff(rho))):
+        travel = np.abs(np.diff(rho))
+        if spread > 0.01 * np.median(travel[travel > 0]):  # a wall at rest in a stage does not set the spacing
             raise ValueError(f"{case}: the rows of n = {coarse} and {fine} differ by {spread:.1e} in ρ_{lead}; "
                              "were they loaded alike (--loading-periods, --outputs)?")
         for wall in wall_names(histories[fine]):
@@ -346,6 +367,9 @@ def case_block(case, histories, lead, table):
         coarse = sorted(histories)[-2] if len(histories) > 1 else None
         for wall in walls if coarse else ():
             inside = loaded_rows(table[f"force_{wall}_n{fine}"])
+            if not inside.any():
+                out.append(f"  wall {wall} carries no force at n = {fine}")
+                continue
             for name in (f"force_{wall}", f"area_{wall}"):
                 difference = table[f"{name}_difference"][inside]
                 out.append(f"  |{name}(n={fine}) − {name}(n={coarse})|/{name}, rows above {DIFFERENCE_SHARE:.0%} of the "
@@ -389,18 +413,22 @@ def collect(runs):
             continue
         histories = {n: rows_every(io.read_history(d)) for n, d in directories.items()}
         lead = lead_wall(directories[max(directories)])
+        stops = []
+        for n, directory in directories.items():
+            status, h = json.loads((directory / "outcome.json").read_text())["status"], histories[n]
+            if status != "finished":
+                stops.append(f"  n = {n} stopped at D0 = {h['nominal_relative_density'][-1]:.4f} (D = "
+                             f"{h['relative_density'][-1]:.4f}, ρ_{lead} = {h[f'relative_position_{lead}'][-1]:.4f}): "
+                             f"{status.removeprefix('failed: ')}")
+        keep = min(symmetric_rows(case, h) for h in histories.values())
+        cut = [f"  rows from D0 = {h['nominal_relative_density'][keep]:.4f} on dropped at n = {n}: its equivalent walls "
+               f"differ by more than {SYMMETRY_TOLERANCE:g} there" for n, h in histories.items() if len(h["time"]) > keep]
+        histories = {n: {name: values[:keep] for name, values in h.items()} for n, h in histories.items()}
         slow_dir = Path(runs) / f"{case}_P{RATE_PERIODS:g}_n{RATE_LEVEL}"
         slow = rows_every(io.read_history(slow_dir)) if slow_dir.joinpath("outcome.json").exists() else None
         table = level_table(case, histories, lead, slow)
         cases[case] = (histories[max(histories)], table)
-        report += case_block(case, histories, lead, table)
-        for n, directory in directories.items():
-            outcome = json.loads((directory / "outcome.json").read_text())
-            if outcome["status"] != "finished":
-                h = histories[n]
-                report.append(f"  n = {n} stopped at D0 = {h['nominal_relative_density'][-1]:.4f} (D = "
-                              f"{h['relative_density'][-1]:.4f}, ρ_{lead} = {h[f'relative_position_{lead}'][-1]:.4f}): "
-                              f"{outcome['status'].removeprefix('failed: ')}; its rows up to there are the case")
+        report += case_block(case, histories, lead, table) + stops + cut
         for entry in index:
             if entry["case"] == case and entry["n"] == max(histories):
                 entry["file"] = f"{case}.csv"
