@@ -84,8 +84,10 @@ def test_the_engine_packages_never_import_the_validation(package):
     assert not offending
 
 
+MACHINE_ROOTS = ("work", "tmp", "root", "home", "Users", "opt", "mnt", "scratch", "srv", "/".join(("var", "tmp")), "/".join(("usr", "local")))
+"""First directories of absolute paths that only exist on one machine (joined so that this file names none)."""
 MACHINE_PATH = re.compile(
-    r"(?<![\w:/.~$-])/(?:work|tmp|root|home|Users|opt|mnt|scratch|srv|var/tmp|usr/local)/"  # absolute paths of one machine
+    r"(?<![\w:/.~$-])/(?:" + "|".join(MACHINE_ROOTS) + r")/"  # absolute paths of one machine
     r"|(?<![\w.])/[\w./-]*\bvenv/bin\b"  # an absolute virtual environment
     r"|\bflock\b"  # a lock file of one machine's benchmark queue
     r"|\b[A-Z]:\\[\w\\]")  # a Windows drive
