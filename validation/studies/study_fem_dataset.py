@@ -452,16 +452,18 @@ def rate_summary(rho, table):
             f"median {np.median(band):.2%}"]
 
 
-def check_same_rows(case, histories, fraction=0.01):
-    """Largest spread in ρ of the levels' rows of ``case`` (max − min over the levels, row by row);
-    ValueError if it exceeds
-    ``fraction`` of the median row spacing (rows are written at the step nearest to their time,
-    so they differ by up to one step's wall travel, and the time step differs between levels)."""
-    rows = [h["relative_position_x"] for h in histories.values()]
+def check_same_rows(case, histories, fraction=0.01, position="relative_position_x"):
+    """Largest spread in ρ (the column ``position``) of the levels' rows of ``case`` (max − min over
+    the levels, row by row); ValueError if it exceeds ``fraction`` of the median row spacing over
+    the rows where that wall moves (rows are written at the step nearest to their time, so they
+    differ by up to one step's wall travel, and the time step differs between levels; a wall at
+    rest in a stage of its path does not set the spacing)."""
+    rows = [h[position] for h in histories.values()]
     if any(r.shape != rows[0].shape for r in rows):
         raise ValueError(f"{case}: the mesh levels have different numbers of rows (--outputs)")
     deviation = float(np.max(np.ptp(np.stack(rows), axis=0)))
-    allowed = fraction * np.median(np.abs(np.diff(rows[0])))
+    travel = np.abs(np.diff(rows[0]))
+    allowed = fraction * np.median(travel[travel > 0])
     if deviation > allowed:
         raise ValueError(f"{case}: the mesh levels' rows differ by up to {deviation:.1e} in ρ, more than "
                          f"{allowed:.1e}; were they loaded alike (--loading-periods)?")

@@ -300,22 +300,18 @@ def level_table(case, histories, lead, slow=None):
     (n = 12 over ``RATE_PERIODS``) ``force_<lead>_n12``, ``force_<lead>_n12_P480`` and
     ``force_<lead>_rate_error`` (:func:`validation.fem_data.rate_columns` on the lead wall). Rows
     are those of the finest level. ValueError if the levels' rows are not at the same lead-wall
-    position to 1 % of the row spacing."""
+    position to 1 % of the row spacing (:func:`validation.studies.study_fem_dataset.check_same_rows`)."""
     import numpy as np
 
     from validation.fem_data import RATE_LEVEL, rate_columns
+    from validation.studies.study_fem_dataset import check_same_rows
 
     fine = max(histories)
     position = f"relative_position_{lead}"
     rho = histories[fine][position]
     table = {position: rho, "nominal_relative_density": histories[fine]["nominal_relative_density"]}
     for coarse in sorted(histories)[-2:-1]:  # the next finer level
-        reference = histories[coarse][position]
-        spread = float(np.max(np.abs(reference - rho))) if rho.shape == reference.shape else np.inf
-        travel = np.abs(np.diff(rho))
-        if spread > 0.01 * np.median(travel[travel > 0]):  # a wall at rest in a stage does not set the spacing
-            raise ValueError(f"{case}: the rows of n = {coarse} and {fine} differ by {spread:.1e} in ρ_{lead}; "
-                             "were they loaded alike (--loading-periods, --outputs)?")
+        check_same_rows(case, {coarse: histories[coarse], fine: histories[fine]}, position=position)
         for wall in wall_names(histories[fine]):
             for name in (f"force_{wall}", f"area_{wall}"):
                 table[f"{name}_n{coarse}"], table[f"{name}_n{fine}"] = histories[coarse][name], histories[fine][name]
