@@ -14,7 +14,7 @@ Prints, from one run on this machine:
    over, drift, forces, per-particle pass, kick, a ``Simulation.measure`` call), each kernel
    called on its own on the same state, 1 thread;
 3. ``--scaling N1,N2,...``: Hertz and tabulated Frenning particle-steps/s against N (random
-   packings at D = 0.6 squeezed affinely to D = 0.7; the cost per particle-step depends on the
+   packings at D = 0.6 squeezed affinely to D = 0.7 and relaxed by 1000 damped steps; the cost per particle-step depends on the
    contacts per particle, so the figures compare sizes, not laws), the bytes per particle the
    simulation holds, and a plot ``scaling.png`` in ``--workdir``.
 
@@ -40,6 +40,9 @@ PARTICLE_DENSITY = 1500.0
 DAMPING = 0.7
 MATERIAL = {"E": 10e9, "nu": 0.3, "yield_stress": 200e6, "radius": RADIUS}
 SCALING_DENSITY = 0.7
+SETTLE_STEPS = 1000
+SCALING_STEPS = 200
+"""Fewest timed steps per scaling run (a run of fewer is dominated by its start-up)."""
 
 
 def laws():
@@ -209,17 +212,28 @@ def bytes_per_particle(sim):
     return total / sim.n
 
 
+def settled_packing(n, all_laws):
+    """A random packing of ``n`` spheres at D = 0.6 squeezed affinely to D = 0.7 and relaxed for
+    :data:`SETTLE_STEPS` damped Hertz steps (straight after the squeeze the overlaps push the
+    particles apart so fast that the list is rebuilt every few steps, which no compaction run
+    sees), and the common time step of ``all_laws`` on it [s]."""
+    loose = random_packing(n, RADIUS, 0.6, seed=2, polydispersity=0.1)
+    scale = (0.6 / SCALING_DENSITY) ** (1.0 / 3.0)
+    squeezed = Packing(loose.positions * scale, loose.radii, loose.lengths * scale)
+    numba.set_num_threads(1)
+    dt = min(Simulation(squeezed, law, particle_density=PARTICLE_DENSITY).dt for law in all_laws.values())
+    sim = Simulation(squeezed, all_laws["Hertz"], particle_density=PARTICLE_DENSITY, local_damping=DAMPING, dt=dt)
+    sim.advance(SETTLE_STEPS)
+    return sim.packing(), dt
+
+
 def scaling(sizes, workdir, repeats):
     """Part 3: particle-steps/s against N (Hertz and tabulated Frenning, loose packings), a plot."""
     all_laws = {name: law for name, law in laws().items() if name in ("Hertz", "Frenning tabulated")}
     rows = []
     for n in sizes:
-        loose = random_packing(n, RADIUS, 0.6, seed=2, polydispersity=0.1)
-        scale = (0.6 / SCALING_DENSITY) ** (1.0 / 3.0)  # squeezed affinely: overlapping contacts
-        packing = Packing(loose.positions * scale, loose.radii, loose.lengths * scale)
-        numba.set_num_threads(1)
-        dt = min(Simulation(packing, law, particle_density=PARTICLE_DENSITY).dt for law in all_laws.values())
-        steps = max(20, int(2e7 / n / 10))
+        packing, dt = settled_packing(n, all_laws)
+        steps = max(SCALING_STEPS, int(2e7 / n / 10))
         for name, law in all_laws.items():
             for threads in (1, 2):
                 values = [rate(packing, law, threads, steps, dt) for _ in range(repeats)]
