@@ -16,6 +16,33 @@ def bins_per_axis(lengths, list_reach):
     return np.maximum(np.floor(np.asarray(lengths) / list_reach), 1).astype(np.int64)
 
 
+CELL_SKIN_SHARE = 0.9
+"""In a cell too small for the requested skin, the skin takes this share of what the minimum image
+leaves, ``min(l)/2 - 2 R_max``."""
+SMALLEST_SKIN = 0.01
+"""The smallest skin a small cell may force, as a fraction of the mean diameter (a thinner skin
+rebuilds the list nearly every step)."""
+
+
+def fitted_skin(lengths, contact_reach, skin, mean_diameter):
+    """The Verlet skin [m] for a cell: ``skin``, or less where the cell is too small for it.
+
+    A pair list under the minimum image holds each pair once only while every listed distance,
+    up to ``contact_reach + skin`` (``contact_reach`` = 2 R_max, inflated for the particle-state
+    law), stays below half the shortest cell length. A cell of a few particles per axis (the
+    16-particle cells of a multi-particle FEM) leaves less than the default skin: the skin then
+    shrinks to :data:`CELL_SKIN_SHARE` of ``min(l)/2 - contact_reach``, which costs rebuilds, not
+    accuracy. Raises ``ValueError`` when even :data:`SMALLEST_SKIN` of ``mean_diameter`` does not fit.
+    """
+    room = 0.5 * float(np.min(lengths)) - contact_reach
+    fitted = min(skin, CELL_SKIN_SHARE * room)
+    if fitted < SMALLEST_SKIN * mean_diameter:
+        raise ValueError(
+            f"cell length {np.min(lengths):.6g} m must exceed twice the contact reach {contact_reach:.6g} m "
+            f"(2 R_max) plus a skin of at least {SMALLEST_SKIN} mean diameters: use more particles per axis")
+    return fitted
+
+
 def check_cell_size(lengths, list_reach):
     """Refuse a cell whose length is not above twice the largest list distance (minimum image)."""
     if np.min(lengths) <= 2.0 * list_reach:

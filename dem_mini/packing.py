@@ -13,7 +13,7 @@ from densecontact import checks
 from densecontact.io import atomic_savez, load_npz
 
 from . import _packing_kernels
-from .neighbours import neighbour_list
+from .neighbours import fitted_skin, neighbour_list
 
 
 class Packing:
@@ -56,6 +56,21 @@ class Packing:
     def relative_density(self):
         """Mass-based relative density ``sum V_p / V_cell`` (can exceed 1 for overlapping spheres)."""
         return float(np.sum(4.0 / 3.0 * np.pi * self.radii**3)) / self.volume
+
+    def tiled(self, copies):
+        """The same packing repeated ``copies`` = (c_x, c_y, c_z) times along the axes (each >= 1):
+        a cell of lengths c_k l_k holding prod(c) copies of every particle, at the same density.
+
+        A periodic cell of a few particles per axis (a multi-particle FEM's) tiled so that a DEM
+        engine whose list needs a larger cell runs the same periodic packing: tiled copies start
+        identical and stay so up to round-off.
+        """
+        counts = np.asarray(copies)
+        if counts.shape != (3,) or counts.dtype.kind not in "iu" or np.any(counts < 1):
+            raise ValueError(f"copies must be three integers >= 1, got {copies!r}")
+        shifts = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), axis=-1).reshape(-1, 3)
+        positions = (self.positions[None, :, :] + (shifts * self.lengths)[:, None, :]).reshape(-1, 3)
+        return Packing(positions, np.tile(self.radii, shifts.shape[0]), self.lengths * counts)
 
     def fractional(self):
         """Fractional coordinates ``positions / lengths`` in [0, 1) (float64, C order)."""
@@ -142,7 +157,7 @@ def random_packing(n, radius, density, seed=None, polydispersity=0.0, distributi
 
 
 def _remove_overlaps(s, radii, lengths, tolerance, max_sweeps):
-    skin = 0.5 * float(np.mean(radii))
+    skin = fitted_skin(lengths, 2.0 * float(np.max(radii)), 0.5 * float(np.mean(radii)), 2.0 * float(np.mean(radii)))
     start, neighbours = neighbour_list(s, radii, lengths, skin)
     s_build = s.copy()
     for _ in range(max_sweeps):

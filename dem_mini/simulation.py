@@ -17,7 +17,7 @@ from dem_contact._frenning_layout import FLOOR_VOLUME_RATIO
 from densecontact import DivergenceError, checks
 
 from . import _measure_kernels, _neighbour_kernels, _state_kernels, _step_kernels
-from .neighbours import bin_order, check_cell_size, neighbour_list
+from .neighbours import bin_order, check_cell_size, fitted_skin, neighbour_list
 from .packing import Packing
 
 _PARTICLE_ARRAYS = ("s", "u", "acc", "omega", "angular_acc", "radius", "req", "mass", "inertia", "ids", "free",
@@ -131,13 +131,20 @@ class Simulation:
         self.step = 0
         self.rebuilds = 0
         radius = packing.radii.copy()
-        self.skin = self.settings["skin_fraction"] * 2.0 * float(np.mean(radius))
-        self.list_reach = 2.0 * self.inflation * float(np.max(radius)) + self.skin
-        check_cell_size(self.lengths, self.list_reach)
+        self._fit_skin(radius)
         self._init_particles(packing, radius)
         self._init_time_step()
 
     # -- set-up ------------------------------------------------------------------------------
+
+    def _fit_skin(self, radius):
+        """Verlet skin (``skin_fraction`` of the mean diameter, less in a small cell:
+        :func:`dem_mini.neighbours.fitted_skin`) and list reach for the current cell and inflation."""
+        diameter = 2.0 * float(np.mean(radius))
+        self.skin = fitted_skin(self.lengths, 2.0 * self.inflation * float(np.max(radius)),
+                                self.settings["skin_fraction"] * diameter, diameter)
+        self.list_reach = 2.0 * self.inflation * float(np.max(radius)) + self.skin
+        check_cell_size(self.lengths, self.list_reach)
 
     def _init_particles(self, packing, radius):
         n = packing.n
@@ -245,10 +252,10 @@ class Simulation:
 
     def rebuild(self):
         """Sort particles by cell-list bin, rebuild the neighbour list, carry contact state over."""
-        if np.min(self.lengths) <= 2.0 * self.list_reach:
-            raise DivergenceError(
-                f"cell length {np.min(self.lengths):.6g} m fell below twice the neighbour-list reach "
-                f"{self.list_reach:.6g} m: the run needs more particles per axis", self.step, self.time)
+        try:
+            self._fit_skin(self.radius)
+        except ValueError as error:
+            raise DivergenceError(f"the cell shrank too far: {error}", self.step, self.time) from None
         order = bin_order(self.s, self.lengths, self.list_reach)
         for name in _PARTICLE_ARRAYS:
             array = getattr(self, name)
@@ -319,8 +326,6 @@ class Simulation:
                 continue
             if status == _state_kernels.WIDER_LIST:
                 self.inflation *= INFLATION_GROWTH
-                self.list_reach = 2.0 * self.inflation * float(np.max(self.radius)) + self.skin
-                check_cell_size(self.lengths, self.list_reach)
                 self.rebuild()
                 pending = True
                 continue

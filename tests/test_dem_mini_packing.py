@@ -61,3 +61,39 @@ def test_simple_cubic_packing_geometry():
 def test_random_packing_near_jamming_fails_loudly():
     with pytest.raises(ValueError, match="could not remove overlaps"):
         random_packing(200, RADIUS, 0.66, seed=1, max_sweeps=200)
+
+
+def test_tiled_packing_repeats_every_particle_at_the_same_density():
+    packing = random_packing(16, RADIUS, 0.6, seed=3, polydispersity=0.1)
+    tiled = packing.tiled((2, 1, 3))
+    assert tiled.n == 6 * packing.n
+    np.testing.assert_allclose(tiled.lengths, packing.lengths * [2, 1, 3])
+    assert tiled.relative_density == pytest.approx(packing.relative_density, rel=1e-12)
+    # every copy is the original shifted by whole cell lengths
+    copies = tiled.positions.reshape(6, packing.n, 3)
+    shifts = (copies - packing.positions) / packing.lengths
+    np.testing.assert_allclose(shifts, np.round(shifts), atol=1e-9)
+    assert len({tuple(row) for row in np.round(shifts[:, 0]).astype(int)}) == 6
+    assert smallest_gap_ratio(tiled) == pytest.approx(smallest_gap_ratio(packing), rel=1e-9)
+    with pytest.raises(ValueError, match="copies must be three integers"):
+        packing.tiled((2, 0, 1))
+
+
+def test_a_cell_of_two_diameters_gets_a_thinner_skin_not_a_refusal():
+    # 16 spheres: at D = 0.6 the cell is 2.4 diameters, too small for random_packing's own skin;
+    # squeezed to D = 0.9 it is 2.09 diameters, too small for the engine's default skin (0.1 d)
+    packing = random_packing(16, RADIUS, 0.6, seed=1)
+    assert smallest_gap_ratio(packing) > -1e-3
+    from dem_contact import HertzLaw
+    from dem_mini import Simulation
+
+    scale = (0.6 / 0.9) ** (1.0 / 3.0)
+    squeezed = Packing(packing.positions * scale, packing.radii, packing.lengths * scale)
+    sim = Simulation(squeezed, HertzLaw(E=1e9, nu=0.3, radius=RADIUS))
+    room = 0.5 * np.min(sim.lengths) - 2 * RADIUS
+    assert sim.skin == pytest.approx(0.9 * room)
+    assert 0.01 * 2 * RADIUS < sim.skin < 0.1 * 2 * RADIUS
+    assert 2.0 * sim.list_reach < np.min(sim.lengths)
+    tight = Packing(packing.positions * 0.8, packing.radii, packing.lengths * 0.8)  # L < 2 diameters
+    with pytest.raises(ValueError, match="cell length"):
+        Simulation(tight, HertzLaw(E=1e9, nu=0.3, radius=RADIUS))

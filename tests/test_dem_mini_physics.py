@@ -144,3 +144,18 @@ def test_momentum_is_conserved_with_internal_damping_friction_and_cell_deformati
         assert sim.omega.shape == (sim.n, 3)
     else:
         assert sim.tangential.shape == (0, 3) and sim.omega.shape == (0, 3)
+
+
+def test_a_16_sphere_cell_compacts_as_its_tiled_copy(tmp_path):
+    """The small cell (2.1-2.4 diameters, a thinner skin) and its 2 x 2 x 2 copy (the default skin)
+    are one periodic packing: the pressure at the same density agrees (the runs take different
+    steps: the rate control sees different fluctuations)."""
+    from dem_mini import compress
+
+    law = FrenningLaw(E=10e9, nu=0.3, yield_stress=100e6, radius=RADIUS)
+    packing = random_packing(16, RADIUS, 0.6, seed=1)
+    small = compress(packing, law, 0.8, tmp_path / "small", progress=False)
+    tiled = compress(packing.tiled((2, 2, 2)), law, 0.8, tmp_path / "tiled", progress=False)
+    assert small["relative_density"][-1] == pytest.approx(0.8, abs=1e-4)
+    pressure = np.interp(0.8, tiled["relative_density"], tiled["pressure"])
+    assert small["pressure"][-1] == pytest.approx(pressure, rel=5e-3)  # 1.4e-4 measured

@@ -101,7 +101,7 @@ def test_triaxial_rates_drive_each_axis(loose):
     (lambda p: Simulation(p, LAW, local_damping=1.0), "local_damping must be in"),
     (lambda p: Simulation(Packing(p.positions * 0.97, p.radii, p.lengths * 0.97), LAW, dt=1e-3),
      "dt must be <= the stability bound"),
-    (lambda p: Simulation(simple_cubic_packing(3, RADIUS, 2.1 * RADIUS), LAW, skin_fraction=1.0), "cell length"),
+    (lambda p: Simulation(simple_cubic_packing(3, RADIUS, 1.3 * RADIUS), LAW), "cell length"),
     (lambda p: compress(p, LAW, to_density=0.5), "to_density must be >"),
     (lambda p: Compression(to_density=0.7), "exactly one of rate"),
     (lambda p: Compression(rate=-1.0, to_density=0.7), "rate must be in"),
