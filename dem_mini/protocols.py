@@ -67,12 +67,8 @@ class Compression(_Stage):
 
     Give exactly one of ``rate`` (isotropic, [1/s]), ``rates`` (per axis, a triaxial path; negative
     entries extend the cell) or ``inertial_number`` (isotropic, with the rate re-evaluated at every
-<<<<<<< HEAD
-    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; docs/dem.md §3.2).
-=======
-    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; dem.md §3.2; the cap
-    itself while no contact carries force, where P is only kinetic and would stall a loose packing).
->>>>>>> reliability
+    control point as ``I d_mean^-1 sqrt(P / rho_s)``, capped by ``max_rate``; docs/dem.md §3.2; the
+    cap itself while no contact carries force, where P is only kinetic and would stall a loose packing).
     The stage ends at ``to_density`` (mass-based relative density; the last chunk is shortened
     to land on it within one step) or ``to_pressure`` [Pa].
 

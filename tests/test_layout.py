@@ -124,3 +124,15 @@ def test_no_tracked_file_names_a_machine_path():
     found = [f"{name}:{text.count(chr(10), 0, m.start()) + 1}: {m.group(0)}"
              for name, text in tracked_text_files() for m in MACHINE_PATH.finditer(text)]
     assert not found, "\n".join(found)
+
+
+def test_no_merge_conflict_markers_are_committed():
+    root = Path(__file__).resolve().parents[1]
+    marked = []
+    for path in root.rglob("*"):
+        if path.suffix not in {".py", ".md", ".toml", ".txt", ".cpp", ".h", ".json"} or ".venv" in path.parts:
+            continue
+        for number, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+            if line.startswith(("<<<<<<< ", ">>>>>>> ")):
+                marked.append(f"{path.relative_to(root)}:{number}")
+    assert not marked, marked
