@@ -23,6 +23,8 @@ from ._particle_state_layout import (
     BULGE_PRESSURE,
     BULK_RATIO,
     EXPONENT,
+    FREE_FABRIC,
+    FREE_RAMP,
     HARDNESS,
     LOG_REFERENCE,
     MODULUS_RATIO,
@@ -215,10 +217,55 @@ def cell_stress(params, normals, distances, count, radius, porosity, areas, stra
 
 
 @numba.njit(**INLINE_OPTIONS)
-def contact_pressure(params, table, area, distance, req, free, facet_stress):
+def _smallest_eigenvalue(xx, yy, zz, xy, xz, yz):
+    """Smallest eigenvalue of the symmetric 3 x 3 matrix (trigonometric closed form)."""
+    off = xy * xy + xz * xz + yz * yz
+    if off == 0.0:
+        return min(xx, yy, zz)
+    mean = (xx + yy + zz) / 3.0
+    scale = math.sqrt(((xx - mean) ** 2 + (yy - mean) ** 2 + (zz - mean) ** 2 + 2.0 * off) / 6.0)
+    bxx, byy, bzz = (xx - mean) / scale, (yy - mean) / scale, (zz - mean) / scale
+    bxy, bxz, byz = xy / scale, xz / scale, yz / scale
+    half_det = 0.5 * (bxx * (byy * bzz - byz * byz) - bxy * (bxy * bzz - byz * bxz) + bxz * (bxy * byz - byy * bxz))
+    angle = math.acos(min(1.0, max(-1.0, half_det))) / 3.0
+    return mean + 2.0 * scale * math.cos(angle + 2.0 * math.pi / 3.0)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def free_direction(params, normals, areas, count, req):
+    """Freedom eta in [0, 1] of the particle's contacts to leave a direction open (M-54).
+
+    The contact fabric N = sum_j w_j n_j n_j / sum_j w_j over the contacts (``areas`` > 0), each
+    weighted by w_j = min(1, a_bar_j / a_0), a_bar_j = sqrt(A_j / pi) / R_eq; eta =
+    max(0, 1 - lambda_min(N) / lambda_c). Isotropic contacts (six equal walls, the cubic
+    lattices) give lambda_min = 1/3 and eta = 0; contacts all normal to one direction give eta = 1.
+    """
+    xx = yy = zz = xy = xz = yz = total = 0.0
+    for j in range(count):
+        if areas[j] <= 0.0:
+            continue
+        w = min(1.0, math.sqrt(areas[j] / math.pi) / (req * params[FREE_RAMP]))
+        nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
+        xx += w * nx * nx
+        yy += w * ny * ny
+        zz += w * nz * nz
+        xy += w * nx * ny
+        xz += w * nx * nz
+        yz += w * ny * nz
+        total += w
+    if total <= 0.0:
+        return 0.0
+    smallest = _smallest_eigenvalue(xx / total, yy / total, zz / total, xy / total, xz / total, yz / total)
+    return max(0.0, 1.0 - smallest / params[FREE_FABRIC])
+
+
+@numba.njit(**INLINE_OPTIONS)
+def contact_pressure(params, table, area, distance, req, free, facet_stress, freedom):
     """Mean pressure / sigma_y of one contact: indentation (P-1) blended with bulging (M-50, M-51).
 
-    p_ind = min(p_c(x), p_s(a_bar)) as in (P-1); p_b = min(p_c(x), c_b) + max(Sigma_nn, 0);
+    p_ind = min(p_c(x), p_s(a_bar)) as in (P-1), taken towards the free-flow pressure sigma_y where
+    the particle has a free direction (``freedom`` eta of (M-54)): p_ind + eta min(a_bar^2, 1) (1 - p_ind)
+    (M-55); p_b = min(p_c(x), c_b) + max(Sigma_nn, 0);
     g = min(1, sigma / sigma_c) with sigma = s / s_hyd(r / R_eq) the contact's indentation share
     s = max(R_eq - r, 0) / (R - r) against that of the simple-cubic cell at the same r / R_eq.
     """
@@ -226,6 +273,8 @@ def contact_pressure(params, table, area, distance, req, free, facet_stress):
     local, _ = cavity_pressure(math.inf, params[MODULUS_RATIO] * a_bar)
     softened, _ = softened_hardness(params[HARDNESS], params[SOFTENING], params[EXPONENT], a_bar)
     indentation = min(local, softened)
+    if freedom > 0.0:
+        indentation += freedom * min(a_bar * a_bar, 1.0) * (1.0 - indentation)
     share = max(req - distance, 0.0) / (free - distance)
     weight = min(1.0, share / (reference_share(table, distance / req) * params[SHARE_ONSET]))
     if weight >= 1.0:
@@ -275,12 +324,13 @@ def state_forces(params, table, normals, distances, count, radius, req, guess, c
     porosity = 1.0 if open_cell else 1.0 - volume / cell_volume
     mean, scale = cell_stress(params, normals, distances, count, radius, porosity, areas, strain)
     coverage = reference_coverage(table, porosity)
+    freedom = free_direction(params, normals, areas, count, req)
     for j in range(count):
         forces[j] = 0.0
         if areas[j] <= 0.0:
             continue
         normal_stress = _facet_stress(normals, j, strain, mean, scale) if mean > 0.0 else 0.0
-        pressure = contact_pressure(params, table, areas[j], distances[j], req, free, normal_stress)
+        pressure = contact_pressure(params, table, areas[j], distances[j], req, free, normal_stress, freedom)
         force = pressure * areas[j]
         if normal_stress > 0.0:
             carried = facet_areas[j]

@@ -16,6 +16,8 @@ Pressures and stresses are in units of the yield stress. Slots:
 10  ``SHARE_ONSET``        sigma_c: indentation share below which a contact counts as bulging (M-50)
 11  ``SWITCH_POROSITY``    epsilon: cell porosity at which the fully dense branch takes over (M-52)
 12  ``N_SHARE``            number of nodes of each stage-2 reference curve in ``table``
+13  ``FREE_FABRIC``        lambda_c: contact-fabric eigenvalue below which a direction counts as free (M-54)
+14  ``FREE_RAMP``          a_0: contact size a_bar at which a contact fully constrains its direction (M-54)
 ==  =====================  ==============================================================
 
 ``table`` holds the two reference curves of the simple-cubic cell with the clipped-sphere
@@ -37,4 +39,6 @@ BULGE_PRESSURE = 9
 SHARE_ONSET = 10
 SWITCH_POROSITY = 11
 N_SHARE = 12
-N_PARAMS = 13
+FREE_FABRIC = 13
+FREE_RAMP = 14
+N_PARAMS = 15

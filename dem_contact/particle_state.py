@@ -46,6 +46,12 @@ STATE_DEFAULTS_FILE = "particle_state_defaults.json"
 DEFAULT_SHARE_ONSET = 0.5
 """sigma_c: a contact with less than half the indentation share of the simple-cubic contact at the
 same r / R_eq counts progressively as a bulge (M-50)."""
+DEFAULT_FREE_FABRIC = 1.0 / 6.0
+"""lambda_c of (M-54): a direction is fully free when no contact normal has a component along it
+and not free at all once the contact fabric's eigenvalue along it is half the isotropic 1/3."""
+DEFAULT_FREE_RAMP = 0.05
+"""a_0 of (M-54): a contact constrains its direction fully once a_bar = 0.05 (a smoothing of
+"touching or not", so that the forces stay continuous when a plane is first reached)."""
 
 
 @functools.lru_cache(maxsize=1)
@@ -119,7 +125,7 @@ class ParticleStateLaw:
 
     def __init__(self, E, nu, yield_stress, radius, *, hardness=None, softening=None, exponent=None, beta=None,
                  onset_density=None, bulge_pressure=None, share_onset=None, volumetric="quadratic",
-                 full_density_porosity=1e-6):
+                 full_density_porosity=1e-6, free_fabric=DEFAULT_FREE_FABRIC, free_ramp=DEFAULT_FREE_RAMP):
         self.E = checks.positive("E", E)
         self.nu = checks.in_range("nu", nu, -1.0, 0.5)
         self.yield_stress = checks.positive("yield_stress", yield_stress)
@@ -138,6 +144,8 @@ class ParticleStateLaw:
             "bulge_pressure", calibrated_bulge_pressure() if bulge_pressure is None else bulge_pressure)
         self.share_onset = checks.in_range("share_onset", DEFAULT_SHARE_ONSET if share_onset is None else share_onset,
                                            0.0, 1.0, high_open=False)
+        self.free_fabric = checks.in_range("free_fabric", free_fabric, 0.0, 1.0 / 3.0, high_open=False)
+        self.free_ramp = checks.positive("free_ramp", free_ramp)
         self.volumetric = checks.choice("volumetric", volumetric, bulk.VOLUMETRIC_FUNCTIONS)
         self.full_density_porosity = checks.in_range("full_density_porosity", full_density_porosity, 0.0, 0.01,
                                                      high_open=False)
@@ -164,6 +172,7 @@ class ParticleStateLaw:
         params[layout.BULGE_PRESSURE], params[layout.SHARE_ONSET] = self.bulge_pressure, self.share_onset
         params[layout.SWITCH_POROSITY] = self.full_density_porosity
         params[layout.N_SHARE] = REFERENCE_NODES
+        params[layout.FREE_FABRIC], params[layout.FREE_RAMP] = self.free_fabric, self.free_ramp
         return params
 
     law_id = engine.PARTICLE_STATE
@@ -192,7 +201,8 @@ class ParticleStateLaw:
     def arguments(self):
         """The constructor arguments that rebuild this law: ``ParticleStateLaw(**law.arguments)``."""
         names = ("E", "nu", "yield_stress", "radius", "hardness", "softening", "exponent", "beta", "onset_density",
-                 "bulge_pressure", "share_onset", "volumetric", "full_density_porosity")
+                 "bulge_pressure", "share_onset", "volumetric", "full_density_porosity",
+                 "free_fabric", "free_ramp")
         return {name: getattr(self, name) for name in names}
 
     def cell_forces(self, normals, distances, radius=None):
@@ -305,6 +315,7 @@ def twin_side_forces(law, normals, distances, req, radius):
     porosity = 1.0 if open_cell else 1.0 - volume / cell
     mean, scale = stress(porosity)
     coverage = _twin_reference_coverage(law, porosity)
+    freedom = free_direction(law, normals, areas, req)
     forces = np.zeros(distances.size)
     ratio = law.E / (1.0 - law.nu**2) / sigma
     for j in np.flatnonzero(areas > 0.0):
@@ -314,6 +325,7 @@ def twin_side_forces(law, normals, distances, req, radius):
         local = max((2.0 / 3.0) * (1.0 + np.log(x / 3.0)), min(4.0 * x / (3.0 * np.pi), 1.1))
         softened = law.hardness * -np.expm1(-law.softening * a_bar ** (-law.exponent))
         indentation = min(local, softened)
+        indentation += freedom * min(a_bar * a_bar, 1.0) * (1.0 - indentation)
         share = max(req - distances[j], 0.0) / (free - distances[j])
         weight = min(1.0, share / (_twin_reference_share(law, distances[j] / req) * law.share_onset))
         pressure = weight * indentation + (1.0 - weight) * (min(local, law.bulge_pressure) + max(normal_stress, 0.0))
@@ -323,6 +335,18 @@ def twin_side_forces(law, normals, distances, req, radius):
             force = max(force, normal_stress * carried)
         forces[j] = sigma * force
     return forces, areas, free, porosity
+
+
+def free_direction(law, normals, areas, req):
+    """Twin of the kernel (M-54): eta = max(0, 1 - lambda_min(N) / lambda_c) of the contact fabric
+    N = sum_j w_j n_j n_j / sum_j w_j, w_j = min(1, a_bar_j / a_0), over the contacts (``areas`` > 0)."""
+    touching = np.asarray(areas) > 0.0
+    if not np.any(touching):
+        return 0.0
+    weights = np.minimum(1.0, np.sqrt(np.asarray(areas)[touching] / np.pi) / (req * law.free_ramp))
+    n = np.asarray(normals)[touching]
+    fabric = np.einsum("k,ki,kj->ij", weights, n, n) / weights.sum()
+    return float(max(0.0, 1.0 - np.linalg.eigvalsh(fabric)[0] / law.free_fabric))
 
 
 def _twin_reference_share(law, r_bar):
