@@ -218,7 +218,8 @@ def cell_stress(params, normals, distances, count, radius, porosity, areas, stra
 
 @numba.njit(**INLINE_OPTIONS)
 def _smallest_eigenvalue(xx, yy, zz, xy, xz, yz):
-    """Smallest eigenvalue of the symmetric 3 x 3 matrix (trigonometric closed form)."""
+    """Smallest eigenvalue of the symmetric 3 x 3 matrix (trigonometric closed form; exact for a
+    diagonal matrix, within about 1e-8 of the largest where two eigenvalues coincide)."""
     off = xy * xy + xz * xz + yz * yz
     if off == 0.0:
         return min(xx, yy, zz)
@@ -256,7 +257,7 @@ def free_direction(params, normals, areas, count, req):
     if total <= 0.0:
         return 0.0
     smallest = _smallest_eigenvalue(xx / total, yy / total, zz / total, xy / total, xz / total, yz / total)
-    return max(0.0, 1.0 - smallest / params[FREE_FABRIC])
+    return min(1.0, max(0.0, 1.0 - smallest / params[FREE_FABRIC]))
 
 
 @numba.njit(**INLINE_OPTIONS)

@@ -9,7 +9,9 @@ equivalent radius R_eq (S-4). Per contact j:
   impinge), exact (:mod:`dem_contact.cell_geometry`);
 - the contact pressure is the state-dependent pressure (P-1) for a contact made by indentation,
   and c_b sigma_y plus the cell's normal stress for one made by the particle bulging against it
-  (a closed-die side wall), blended by the contact's indentation share (M-50, M-51);
+  (a closed-die side wall), blended by the contact's indentation share (M-50, M-51); where the
+  contacts leave a direction free (their fabric, M-54) the indentation pressure goes over to the
+  free-flow pressure sigma_y with the contact's share of the particle's section (M-55);
 - the confinement is the porous cell's stress on the facet: Gurson's yield surface at the cell
   porosity (the hollow sphere (M-27) of (P-1) when the strain is isotropic), at the point that
   normality picks for the cell's strain, carried in proportion to the facet's contact coverage
@@ -121,6 +123,9 @@ class ParticleStateLaw:
         Volumetric energy of :mod:`dem_contact.bulk`.
     full_density_porosity : float
         Cell porosity epsilon in (0, 0.01] below which the cell is fully dense (M-52).
+    free_fabric, free_ramp : float
+        lambda_c in (0, 1/3] and a_0 > 0 of the free-direction measure (M-54), default
+        :data:`DEFAULT_FREE_FABRIC` and :data:`DEFAULT_FREE_RAMP`.
     """
 
     def __init__(self, E, nu, yield_stress, radius, *, hardness=None, softening=None, exponent=None, beta=None,
@@ -338,7 +343,7 @@ def twin_side_forces(law, normals, distances, req, radius):
 
 
 def free_direction(law, normals, areas, req):
-    """Twin of the kernel (M-54): eta = max(0, 1 - lambda_min(N) / lambda_c) of the contact fabric
+    """Twin of the kernel (M-54): eta = 1 - lambda_min(N) / lambda_c (clipped to [0, 1]) of the contact fabric
     N = sum_j w_j n_j n_j / sum_j w_j, w_j = min(1, a_bar_j / a_0), over the contacts (``areas`` > 0)."""
     touching = np.asarray(areas) > 0.0
     if not np.any(touching):
@@ -346,7 +351,7 @@ def free_direction(law, normals, areas, req):
     weights = np.minimum(1.0, np.sqrt(np.asarray(areas)[touching] / np.pi) / (req * law.free_ramp))
     n = np.asarray(normals)[touching]
     fabric = np.einsum("k,ki,kj->ij", weights, n, n) / weights.sum()
-    return float(max(0.0, 1.0 - np.linalg.eigvalsh(fabric)[0] / law.free_fabric))
+    return float(np.clip(1.0 - np.linalg.eigvalsh(fabric)[0] / law.free_fabric, 0.0, 1.0))
 
 
 def _twin_reference_share(law, r_bar):

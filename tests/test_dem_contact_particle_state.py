@@ -13,7 +13,7 @@ from dem_contact import FrenningLaw, ParticleStateLaw
 from dem_contact import _cell_kernels as cell_kernels
 from dem_contact import _particle_state_kernels as kernels
 from dem_contact import cell_geometry
-from dem_contact.particle_state import (BOX_NORMALS, box_planes, gurson_point, strain_measures,
+from dem_contact.particle_state import (BOX_NORMALS, box_planes, free_direction, gurson_point, strain_measures,
                                         twin_side_forces)
 
 E, RADIUS = 10e9, 0.5e-3
@@ -206,6 +206,70 @@ def test_an_open_cell_has_no_confinement_but_finite_forces():
     assert out["porosity"] == 1.0 and np.all(np.isfinite(out["force"])) and out["force"][0] == out["force"][1] > 0
 
 
+def _signed_normals(base):
+    """Unit normals of every sign variant of the integer vector ``base`` and of its cyclic permutations."""
+    rotations = {tuple(np.roll(base, shift)) for shift in range(3)}
+    vectors = {tuple(-v if flip else v for v, flip in zip(vector, flips))
+               for vector in rotations for flips in np.ndindex(2, 2, 2)}
+    normals = np.array(sorted(vectors), dtype=np.float64)
+    return normals / np.linalg.norm(normals, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("normals, expected", [
+    (BOX_NORMALS, 0.0),  # six equal walls: isotropic fabric
+    (np.vstack([_signed_normals((1, 1, 1)), BOX_NORMALS]), 0.0),  # BCC: {111} and {100}
+    (_signed_normals((1, 1, 0)), 0.0),  # FCC {110}
+    (BOX_NORMALS[:4], 1.0),  # plates 1:1:0, no z wall
+    (BOX_NORMALS[:2], 1.0),  # two plates
+])
+def test_free_direction_vanishes_for_isotropic_contacts_and_is_one_for_contacts_in_a_plane(normals, expected):
+    law = ParticleStateLaw(E, 0.3, 100e6, RADIUS)
+    normals = np.ascontiguousarray(normals)
+    areas = np.full(len(normals), 0.1 * RADIUS**2)
+    assert kernels.free_direction(law.params, normals, areas, len(normals), RADIUS) == expected
+    assert free_direction(law, normals, areas, RADIUS) == pytest.approx(expected, abs=1e-12)
+
+
+def test_free_direction_kernel_equals_its_numpy_twin_on_random_contacts():
+    law = ParticleStateLaw(E, 0.3, 100e6, RADIUS)
+    rng = np.random.default_rng(7)
+    values = []
+    for trial in range(40):
+        k = int(rng.integers(2, 12))
+        normals, _ = random_cell(k, rng=rng)
+        areas = rng.uniform(-0.002, 0.01, k) * RADIUS**2  # some planes not in contact, some below a_0
+        kernel = kernels.free_direction(law.params, normals, areas, k, RADIUS)
+        assert kernel == pytest.approx(free_direction(law, normals, areas, RADIUS), abs=1e-7)
+        values.append(kernel)
+    assert 0.0 < np.mean(values) < 1.0 and min(values) >= 0.0 and max(values) <= 1.0
+
+
+def test_a_free_particle_spread_over_its_section_is_pressed_at_the_yield_stress():
+    """The prism limit of (M-55): with a free direction (eta = 1) and a_bar >= 1 the indentation
+    pressure is sigma_y exactly, F = sigma_y A; with eta = 0 it is (P-1)'s; linear in eta between."""
+    law = ParticleStateLaw(E, 0.3, 100e6, RADIUS)
+    req = RADIUS
+    args = (law.params, law.table, 1.2 * np.pi * req**2, 0.95 * req, req, 1.001 * req, 0.0)
+    hydrostatic = kernels.contact_pressure(*args, 0.0)
+    assert hydrostatic != pytest.approx(1.0, abs=0.05)
+    assert kernels.contact_pressure(*args, 1.0) == 1.0
+    assert kernels.contact_pressure(*args, 0.5) == pytest.approx(0.5 * (1.0 + hydrostatic), rel=1e-14)
+    small = (law.params, law.table, 0.04 * np.pi * req**2, 0.95 * req, req, 1.001 * req, 0.0)  # a_bar = 0.2
+    assert kernels.contact_pressure(*small, 1.0) == pytest.approx(
+        kernels.contact_pressure(*small, 0.0) * 0.96 + 0.04, rel=1e-14)
+
+
+def test_four_walls_in_a_plane_press_less_than_with_the_free_direction_closed():
+    """Plates 1:1:0: the walls are softer than those of the same particle with its z walls touching
+    (1:1:1 at the same x, y walls), and a z wall it never reaches changes nothing."""
+    law = ParticleStateLaw(E, 0.3, 100e6, RADIUS)
+    w = 0.8 * RADIUS
+    plates = law.cell_forces(BOX_NORMALS[:4], np.full(4, w))["force"]
+    far = law.box_forces(np.array([w, w, 2.0 * RADIUS]))
+    np.testing.assert_allclose(far[:2], plates[::2], rtol=1e-12)
+    assert far[2] == 0.0 and plates[0] < law.box_forces(np.array([w, w, 0.95 * RADIUS]))[0]
+
+
 @pytest.mark.parametrize("normals, distances, message", [
     ([[1.0, 0, 0], [0, 2.0, 0]], [1e-4, 1e-4], "normals must be unit vectors"),
     ([[1.0, 0, 0], [0, 1.0, 0]], [1e-4, np.nan], "distances must contain only finite"),
@@ -220,7 +284,9 @@ def test_bad_planes_are_refused_with_the_argument_named(normals, distances, mess
 @pytest.mark.parametrize("kwargs, message", [({"bulge_pressure": 0.0}, "bulge_pressure must be in"),
                                              ({"share_onset": 1.5}, "share_onset must be in"),
                                              ({"onset_density": 0.4}, "onset_density must be in"),
-                                             ({"nu": 0.5}, "nu must be in")])
+                                             ({"nu": 0.5}, "nu must be in"),
+                                             ({"free_fabric": 0.5}, "free_fabric must be in"),
+                                             ({"free_ramp": -1.0}, "free_ramp must be in")])
 def test_bad_parameters_are_refused_with_their_name(kwargs, message):
     arguments = {"E": E, "nu": 0.3, "yield_stress": 100e6, "radius": RADIUS} | kwargs
     with pytest.raises(ValueError, match=message):
