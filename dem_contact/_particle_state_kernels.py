@@ -234,12 +234,13 @@ def _smallest_eigenvalue(xx, yy, zz, xy, xz, yz):
 
 @numba.njit(**INLINE_OPTIONS)
 def free_direction(params, normals, areas, count, req):
-    """Freedom eta in [0, 1] of the particle's contacts to leave a direction open (M-54).
+    """Freedom eta in [0, 1] of the particle's contacts to leave a direction open, and their fabric (M-54).
 
     The contact fabric N = sum_j w_j n_j n_j / sum_j w_j over the contacts (``areas`` > 0), each
     weighted by w_j = min(1, a_bar_j / a_0), a_bar_j = sqrt(A_j / pi) / R_eq; eta =
     max(0, 1 - lambda_min(N) / lambda_c). Isotropic contacts (six equal walls, the cubic
     lattices) give lambda_min = 1/3 and eta = 0; contacts all normal to one direction give eta = 1.
+    Returns (eta, N_xx, N_yy, N_zz, N_xy, N_xz, N_yz).
     """
     xx = yy = zz = xy = xz = yz = total = 0.0
     for j in range(count):
@@ -255,9 +256,20 @@ def free_direction(params, normals, areas, count, req):
         yz += w * ny * nz
         total += w
     if total <= 0.0:
-        return 0.0
-    smallest = _smallest_eigenvalue(xx / total, yy / total, zz / total, xy / total, xz / total, yz / total)
-    return min(1.0, max(0.0, 1.0 - smallest / params[FREE_FABRIC]))
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    xx, yy, zz, xy, xz, yz = xx / total, yy / total, zz / total, xy / total, xz / total, yz / total
+    smallest = _smallest_eigenvalue(xx, yy, zz, xy, xz, yz)
+    return min(1.0, max(0.0, 1.0 - smallest / params[FREE_FABRIC])), xx, yy, zz, xy, xz, yz
+
+
+@numba.njit(**INLINE_OPTIONS)
+def free_flow_radius(normals, j, free, req, fabric):
+    """R_j = R - eta c_j (R - R_eq), c_j = min(1, 3 n_j . N . n_j): the radius of the ball whose
+    section is contact j's area when the particle can extrude along a free direction (M-56)."""
+    eta, xx, yy, zz, xy, xz, yz = fabric
+    nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
+    load = nx * nx * xx + ny * ny * yy + nz * nz * zz + 2.0 * (nx * ny * xy + nx * nz * xz + ny * nz * yz)
+    return free - eta * min(1.0, 3.0 * load) * (free - req)
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -305,7 +317,8 @@ def state_forces(params, table, normals, distances, count, radius, req, guess, c
     engine may refresh them less often than every step). The contact geometry uses the planes
     within :data:`TOUCH_MARGIN` of ``guess`` (the previous free radius) by :func:`cell.contact_facets`,
     widened if the free radius passes that reach. Returns (free radius R [m], cell porosity phi,
-    fully dense flag); fills ``forces`` and ``areas``. An open cell has no confinement (phi = 1).
+    fully dense flag); fills ``forces`` and ``areas`` (where the contacts leave a direction free,
+    the areas of (M-56)). An open cell has no confinement (phi = 1).
     """
     sigma = params[YIELD_STRESS]
     volume = 4.0 * math.pi * req**3 / 3.0
@@ -325,11 +338,17 @@ def state_forces(params, table, normals, distances, count, radius, req, guess, c
     porosity = 1.0 if open_cell else 1.0 - volume / cell_volume
     mean, scale = cell_stress(params, normals, distances, count, radius, porosity, areas, strain)
     coverage = reference_coverage(table, porosity)
-    freedom = free_direction(params, normals, areas, count, req)
+    fabric = free_direction(params, normals, areas, count, req)
+    freedom = fabric[0]
     for j in range(count):
         forces[j] = 0.0
         if areas[j] <= 0.0:
             continue
+        if freedom > 0.0:
+            areas[j] = cell.contact_patch(polygons, counts, inner, j, distances[j],
+                                          free_flow_radius(normals, j, free, req, fabric))[0]
+            if areas[j] <= 0.0:
+                continue
         normal_stress = _facet_stress(normals, j, strain, mean, scale) if mean > 0.0 else 0.0
         pressure = contact_pressure(params, table, areas[j], distances[j], req, free, normal_stress, freedom)
         force = pressure * areas[j]

@@ -320,10 +320,17 @@ def twin_side_forces(law, normals, distances, req, radius):
     porosity = 1.0 if open_cell else 1.0 - volume / cell
     mean, scale = stress(porosity)
     coverage = _twin_reference_coverage(law, porosity)
-    freedom = free_direction(law, normals, areas, req)
+    freedom, fabric = free_direction(law, normals, areas, req)
+    areas = areas.copy()
     forces = np.zeros(distances.size)
     ratio = law.E / (1.0 - law.nu**2) / sigma
     for j in np.flatnonzero(areas > 0.0):
+        if freedom > 0.0:  # (M-56)
+            constraint = min(1.0, 3.0 * normals[j] @ fabric @ normals[j])
+            radius_j = free - freedom * constraint * (free - req)
+            areas[j] = cell_geometry.contact_patch(state["facets"][j], distances[j], radius_j)[0]
+            if areas[j] <= 0.0:
+                continue
         normal_stress = mean + scale * normal_strain[j] if mean > 0 else 0.0
         a_bar = np.sqrt(areas[j] / np.pi) / req
         x = ratio * a_bar
@@ -343,15 +350,16 @@ def twin_side_forces(law, normals, distances, req, radius):
 
 
 def free_direction(law, normals, areas, req):
-    """Twin of the kernel (M-54): eta = 1 - lambda_min(N) / lambda_c (clipped to [0, 1]) of the contact fabric
-    N = sum_j w_j n_j n_j / sum_j w_j, w_j = min(1, a_bar_j / a_0), over the contacts (``areas`` > 0)."""
+    """Twin of the kernel (M-54): (eta, N) with eta = 1 - lambda_min(N) / lambda_c (clipped to [0, 1])
+    of the contact fabric N = sum_j w_j n_j n_j / sum_j w_j, w_j = min(1, a_bar_j / a_0), over the
+    contacts (``areas`` > 0)."""
     touching = np.asarray(areas) > 0.0
     if not np.any(touching):
-        return 0.0
+        return 0.0, np.zeros((3, 3))
     weights = np.minimum(1.0, np.sqrt(np.asarray(areas)[touching] / np.pi) / (req * law.free_ramp))
     n = np.asarray(normals)[touching]
     fabric = np.einsum("k,ki,kj->ij", weights, n, n) / weights.sum()
-    return float(np.clip(1.0 - np.linalg.eigvalsh(fabric)[0] / law.free_fabric, 0.0, 1.0))
+    return float(np.clip(1.0 - np.linalg.eigvalsh(fabric)[0] / law.free_fabric, 0.0, 1.0)), fabric
 
 
 def _twin_reference_share(law, r_bar):
