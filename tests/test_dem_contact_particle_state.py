@@ -226,8 +226,8 @@ def test_free_direction_vanishes_for_isotropic_contacts_and_is_one_for_contacts_
     law = ParticleStateLaw(E, 0.3, 100e6, RADIUS)
     normals = np.ascontiguousarray(normals)
     areas = np.full(len(normals), 0.1 * RADIUS**2)
-    assert kernels.free_direction(law.params, normals, areas, len(normals), RADIUS) == expected
-    assert free_direction(law, normals, areas, RADIUS) == pytest.approx(expected, abs=1e-12)
+    assert kernels.free_direction(law.params, normals, areas, len(normals), RADIUS)[0] == expected
+    assert free_direction(law, normals, areas, RADIUS)[0] == pytest.approx(expected, abs=1e-12)
 
 
 def test_free_direction_kernel_equals_its_numpy_twin_on_random_contacts():
@@ -239,8 +239,10 @@ def test_free_direction_kernel_equals_its_numpy_twin_on_random_contacts():
         normals, _ = random_cell(k, rng=rng)
         areas = rng.uniform(-0.002, 0.01, k) * RADIUS**2  # some planes not in contact, some below a_0
         kernel = kernels.free_direction(law.params, normals, areas, k, RADIUS)
-        assert kernel == pytest.approx(free_direction(law, normals, areas, RADIUS), abs=1e-7)
-        values.append(kernel)
+        twin, fabric = free_direction(law, normals, areas, RADIUS)
+        assert kernel[0] == pytest.approx(twin, abs=1e-7)
+        np.testing.assert_allclose(kernel[1:], fabric[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]], rtol=0, atol=1e-14)
+        values.append(kernel[0])
     assert 0.0 < np.mean(values) < 1.0 and min(values) >= 0.0 and max(values) <= 1.0
 
 
@@ -257,6 +259,18 @@ def test_a_free_particle_spread_over_its_section_is_pressed_at_the_yield_stress(
     small = (law.params, law.table, 0.04 * np.pi * req**2, 0.95 * req, req, 1.001 * req, 0.0)  # a_bar = 0.2
     assert kernels.contact_pressure(*small, 1.0) == pytest.approx(
         kernels.contact_pressure(*small, 0.0) * 0.96 + 0.04, rel=1e-14)
+
+
+def test_four_walls_in_a_plane_touch_the_ball_of_the_particles_own_volume():
+    """(M-56) with eta = 1 and every contact normal to the free direction: R_j = R_eq, so before
+    impingement each wall's contact is the disk pi (R_eq^2 - w^2) (the displaced volume has gone
+    out along z), while the free radius R of (M-47) is larger."""
+    law = ParticleStateLaw(E, 0.3, 100e6, RADIUS)
+    w = 0.85 * RADIUS
+    out = law.cell_forces(BOX_NORMALS[:4], np.full(4, w))
+    req = out["equivalent_radius"]
+    np.testing.assert_allclose(out["area"], np.pi * (req**2 - w**2), rtol=1e-12)
+    assert out["free_radius"] > 1.01 * req
 
 
 def test_four_walls_in_a_plane_press_less_than_with_the_free_direction_closed():

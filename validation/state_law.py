@@ -13,7 +13,10 @@ all three walls, and written to ``dem_contact/data/particle_state_defaults.json`
 
 The other triaxial paths (and every lattice case) are held out. The share onset sigma_c of (M-50)
 is held at 0.5: no contact of the dataset has an indentation share between zero (the bulging
-walls) and 0.6 (the slowest indenting walls), so the data do not see it.
+walls) and 0.6 (the slowest indenting walls), so the data do not see it. Neither do they see the
+two constants of the free-direction measure (M-54), lambda_c = 1/6 and a_0 = 0.05: the training
+paths leave no direction free (the closed die's only while its lateral contacts are smaller than
+a_0), so both are held at their defaults and c_b is fitted with (M-54)-(M-56) in the law.
 """
 
 import argparse
@@ -24,7 +27,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from dem_contact import ParticleStateLaw
-from dem_contact.particle_state import STATE_DEFAULTS_FILE, box_planes
+from dem_contact.particle_state import DEFAULT_FREE_FABRIC, DEFAULT_FREE_RAMP, STATE_DEFAULTS_FILE, box_planes
 from densecontact import io
 
 from .cases import TRIAXIAL_CASE, triaxial_case_name
@@ -95,7 +98,8 @@ def record(bulge_pressure, rms, rows):
     return {"law": "dem_contact.ParticleStateLaw, docs/model.md §9.5",
             "parameters": {"bulge_pressure": bulge_pressure},
             "training_path": triaxial_case_name(TRAINING_PATH), "window": list(WINDOWS[TRAINING_PATH]),
-            "rms_log_error": rms, "rows": rows, "fixed": {"share_onset": 0.5},
+            "rms_log_error": rms, "rows": rows,
+            "fixed": {"share_onset": 0.5, "free_fabric": DEFAULT_FREE_FABRIC, "free_ramp": DEFAULT_FREE_RAMP},
             "hydrostatic_parameters": "dem_contact/data/frenning_defaults.json",
             "written_by": "python -m validation.state_law --write", "dataset": "validation/data/fem"}
 
