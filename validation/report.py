@@ -499,7 +499,8 @@ Walls at rates {triaxial_paths_text(rows)}. *local*: each wall on its own, F_k =
 *particle-state law* (`dem_contact.ParticleStateLaw`, docs/model.md §9.5): the particle's contacts
 seen together, a ball of free radius R clipped by its cell with volume conservation over all
 contacts, the state-dependent pressure on indented contacts, the bulge pressure on contacts the
-particle bulges against, and Gurson's porous-cell stress as confinement. Every law is evaluated
+particle bulges against, Gurson's porous-cell stress as confinement, and, where the contacts
+leave a direction free (the plates), the free-flow pressure and contact areas of (M-54)–(M-56). Every law is evaluated
 for the FEM's discrete particle (radius s R_p0). Errors over the rows where the fastest wall is at
 ρ ∈ [its final ρ, 0.98] (0.78; closed die 0.6, 1:0.2:0.2 0.65) and the wall's FEM force exceeds 1 % of its largest value.
 
