@@ -12,8 +12,8 @@ the law's contact area and F/A, pressures in units of σy:
     python -m validation.studies.study_state_law_paths table
     python -m validation.studies.study_state_law_paths trace --path plates_1-1-0 [--every 10]
 
-``--law key=value,...`` passes constructor arguments to the law (e.g. ``free_flow=0`` to switch a
-parameter off), for before/after comparisons.
+``--law key=value,...`` passes numeric constructor arguments to the law (e.g. ``free_ramp=0.1``,
+``bulge_pressure=1.0``) to see what a parameter does.
 """
 
 import argparse
