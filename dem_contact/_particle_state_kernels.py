@@ -311,7 +311,7 @@ def cell_measures(normals, distances, count, polygons, counts, scratch, bases, i
 @numba.njit(**NUMBA_OPTIONS)
 def state_forces(params, table, normals, distances, count, radius, req, guess, cell_volume, open_cell, facet_areas,
                  polygons, counts, scratch, bases, inner, areas, omegas, strain, forces):
-    """Contact forces [N] of one particle at a given R_eq, its cell measures given (M-47 to M-53).
+    """Contact forces [N] of one particle at a given R_eq, its cell measures given (M-47 to M-56).
 
     ``cell_volume``, ``open_cell`` and ``facet_areas`` are those of :func:`cell_measures` (a DEM
     engine may refresh them less often than every step). The contact geometry uses the planes
@@ -339,7 +339,7 @@ def state_forces(params, table, normals, distances, count, radius, req, guess, c
     mean, scale = cell_stress(params, normals, distances, count, radius, porosity, areas, strain)
     coverage = reference_coverage(table, porosity)
     fabric = free_direction(params, normals, areas, count, req)
-    freedom = fabric[0]
+    freedom = fabric[0] if free < math.inf else 0.0
     for j in range(count):
         forces[j] = 0.0
         if areas[j] <= 0.0:
