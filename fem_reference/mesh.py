@@ -267,3 +267,82 @@ def _structured_hexahedra(ids):
         ids[lo, lo, hi], ids[hi, lo, hi], ids[hi, hi, hi], ids[lo, hi, hi],
     ]
     return np.stack([corner.ravel() for corner in corners], axis=1)
+
+
+# Faces of a VTK hexahedron as node quadruples, each ordered so that (x1 − x0) × (x3 − x0) points
+# out of the element (the first is the ζ = −1 face: 0 → 3 is +η, 0 → 1 is +ξ, η × ξ = −ζ).
+HEXAHEDRON_FACES = np.array(
+    [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
+)
+# Node permutation that reverses ξ in VTK order: the cells of a mirrored (left-handed) copy.
+_REVERSE_XI = np.array([1, 0, 3, 2, 5, 4, 7, 6])
+
+
+def boundary_faces(cells):
+    """Element faces that belong to one hexahedron only, shape (n_faces, 4), outward-ordered
+    (:data:`HEXAHEDRON_FACES`); the faces of a closed mesh's surface."""
+    faces = np.asarray(cells)[:, HEXAHEDRON_FACES].reshape(-1, 4)
+    _, first, counts = np.unique(np.sort(faces, axis=1), axis=0, return_index=True, return_counts=True)
+    return np.ascontiguousarray(faces[np.sort(first[counts == 1])])
+
+
+class SphereMesh(HexMesh):
+    """Mesh of a full sphere of ``radius`` centred at the origin (see :func:`sphere_mesh`).
+
+    Attributes
+    ----------
+    faces : ndarray (n_faces, 4) of int64
+        The surface quadrilaterals, outward-ordered (:func:`boundary_faces`).
+    surface_nodes : ndarray of int64
+        Ascending ids of the nodes on the surface.
+    """
+
+    def __init__(self, points, cells, radius, n, m):
+        super().__init__(points, cells)
+        self.radius = float(radius)
+        self.n = int(n)
+        self.m = int(m)
+        self.faces = boundary_faces(self.cells)
+        self.surface_nodes = np.unique(self.faces)
+
+    @property
+    def exact_volume(self):
+        """Volume of the ideal sphere, 4πR³/3 [m³]."""
+        return 4.0 * math.pi * self.radius**3 / 3.0
+
+    def volume_error(self):
+        """Relative error of the discrete volume against 4πR³/3 (negative: the mesh is smaller)."""
+        return self.volume() / self.exact_volume - 1.0
+
+    def __repr__(self):
+        return (
+            f"SphereMesh(radius={self.radius:g}, n={self.n}, m={self.m}: "
+            f"{self.n_elements} elements, {self.n_nodes} nodes, {len(self.faces)} surface faces)"
+        )
+
+
+def sphere_mesh(radius=0.5e-3, n=12, m=8, inner_fraction=0.45, bulge=0.6):
+    """Mesh a full sphere: :func:`octant_mesh` mirrored into the eight octants, coincident nodes merged.
+
+    A copy mirrored in an odd number of planes is left-handed; its cells take the ξ-reversed
+    node order (0 ↔ 1, 2 ↔ 3, 4 ↔ 5, 6 ↔ 7), so every cell stays a right-handed VTK hexahedron with
+    the octant's Jacobians. Nodes on the symmetry planes have a coordinate exactly 0 in the
+    octant, so their mirror images coincide exactly and merge (docs/fem.md §7.1).
+
+    Parameters are those of :func:`octant_mesh`.
+
+    Returns
+    -------
+    SphereMesh
+        8(n³ + 3n²m) elements; the nodes renumbered in order of first use.
+    """
+    octant = octant_mesh(radius, n, m, inner_fraction, bulge)
+    points, cells = [], []
+    for index, signs in enumerate(np.array(np.meshgrid([1, -1], [1, -1], [1, -1], indexing="ij")).reshape(3, -1).T):
+        points.append(octant.points * signs + 0.0)  # + 0.0 turns −0.0 into 0.0
+        copy = octant.cells + index * octant.n_nodes
+        cells.append(copy[:, _REVERSE_XI] if np.prod(signs) < 0 else copy)
+    unique, inverse = np.unique(np.concatenate(points), axis=0, return_inverse=True)
+    merged = inverse.reshape(-1)[np.concatenate(cells)]
+    points, cells = _numbered_by_first_use(unique, merged)
+    return SphereMesh(points, cells, octant.radius, octant.n, octant.m)
