@@ -41,13 +41,14 @@ DEPTH_FRACTION = 0.5
 
 
 def time_step_factor(penalty):
-    """1/√(1 + 2α): the factor on the element time step with contact stiffness α (docs/fem.md §7.3).
+    """1/√(1 + α): the factor on the element time step with contact stiffness α (docs/fem.md §7.3).
 
-    A slave spring of stiffness k_s = α m_s (c_d/L₀)² between node s and the master nodes adds at
-    most α(c_d/L₀)²(1 + Σ_a N_a² m_s/m_a) ≤ 2α(c_d/L₀)² to the largest squared frequency where
-    neighbouring surface nodes have similar masses; the element mesh alone has ω_max ≈ 2 c_d/(1.2 L₀).
+    A slave spring k_s = α m_s (c_d/L₀)² adds α(c_d/L₀)²(1 + Σ_a N_a² m_s/m_a) ≤ 2α(c_d/L₀)² to
+    the largest squared frequency where neighbouring surface nodes have similar masses, and the
+    element mesh alone has ω_max² = (2/r)² (c_d/L₀)² with r = 1.21–1.37 (docs/fem.md §3): the sum
+    stays below (2/(safety · factor))² (c_d/L₀)² for any α and safety ≤ 1.
     """
-    return 1.0 / math.sqrt(1.0 + 2.0 * checks.positive("penalty", penalty))
+    return 1.0 / math.sqrt(1.0 + checks.positive("penalty", penalty))
 
 
 class Packing:
@@ -289,7 +290,11 @@ class PackingSimulation:
         self._length = None
         self.fundamental_frequency = 2.0 * math.pi / material.fundamental_period(float(packing.radii.mean()))
         self._energy_floor = 1e-12 * material.shear_modulus * mesh.volume()
-        self._find_contacts(packing.lengths)
+        try:
+            self._find_contacts(self.displacement, packing.lengths)
+        except DivergenceError as error:
+            raise ValueError(f"the initial packing must have gaps ≥ 0 and cell lengths above twice the "
+                             f"contact reach (no overlap): {error.cause}") from error
         overlap = -self.hit_gap[self.hit_face >= 0].min(initial=0.0)
         if overlap > 1e-9 * packing.radii.min():
             raise ValueError(f"the particles overlap by up to {overlap:.3g} m in the initial packing; give "
@@ -335,17 +340,17 @@ class PackingSimulation:
         contacts.particle_centres(self.packing.mesh.points, self.displacement, self.masses,
                                   self.packing.node_particle, self.particle_masses, self.centres)
 
-    def _find_contacts(self, lengths):
-        """Hits at the current displacement and cell ``lengths``."""
+    def _find_contacts(self, displacement, lengths):
+        """Hits at ``displacement`` and cell ``lengths``."""
         p = self.packing
-        largest = contacts.face_geometry(p.mesh.points, self.displacement, p.faces, self._patches, self._radii)
+        largest = contacts.face_geometry(p.mesh.points, displacement, p.faces, self._patches, self._radii)
         reach = largest + self.depth
         if np.any(lengths <= 2.0 * reach):
             raise DivergenceError(f"cell lengths {lengths.tolist()} must exceed twice the contact reach "
                                   f"{reach:.4g} m (minimum image)", self.step, self.time)
         counts = np.maximum(1, (lengths // reach).astype(np.int64))
         contacts.find_contacts(
-            p.mesh.points, self.displacement, p.faces, p.face_particle, p.slaves, p.slave_particle, lengths,
+            p.mesh.points, displacement, p.faces, p.face_particle, p.slaves, p.slave_particle, lengths,
             self.depth, self._patches, self._radii, counts, self.hit_face, self.hit_image,
             self.hit_coordinates, self.hit_gap, self.hit_normal, self.hit_weight, self._status,
         )
@@ -397,7 +402,7 @@ class PackingSimulation:
             self._evaluated[:] = self.displacement
         if bad:
             raise DivergenceError(f"{bad} inverted elements (det F ≤ 0)", self.step, self.time)
-        self._find_contacts(lengths)
+        self._find_contacts(self.displacement, lengths)
         p = self.packing
         self.contact_energy = contacts.contact_forces(
             p.faces, p.slaves, self.stiffness, p.surface_row, self.hit_face, self.hit_coordinates,
@@ -472,11 +477,21 @@ class PackingSimulation:
         """Continue from a file written by :meth:`save`."""
         self.load_state(io.load_npz(path))
 
-    def element_stress(self):
-        """Σ_e V0_e τ_e [N m] at the current displacement and committed state (Kirchhoff τ)."""
-        F = self.solid.deformation_gradients(self.displacement)
-        tau, _ = self.material.kirchhoff_stress(F, self.solid.state)
-        return np.einsum("e,eab->ab", self.solid.reference.volumes, tau)
+    def nodal_forces(self, displacement, lengths=None):
+        """f_int + ∂E_c/∂x [N] (n_nodes, 3) at ``displacement`` and cell ``lengths`` (default: the
+        current ones), the plastic state left as it is: what the node pass takes, for tests and
+        studies (the stiffness by differences). Overwrites the last step's hits and element forces
+        and energies (the next step computes them anew)."""
+        u = checks.finite_array("displacement", displacement, shape=self.displacement.shape)
+        lengths = self.lengths if lengths is None else checks.finite_array("lengths", lengths, shape=(3,))
+        forces = self.solid.internal_forces(u)
+        self._find_contacts(u, lengths)
+        p = self.packing
+        rows = np.empty_like(self.contact_rows)
+        contacts.contact_forces(p.faces, p.slaves, self.stiffness, p.surface_row, self.hit_face,
+                                self.hit_coordinates, self.hit_gap, self.hit_normal, self.hit_weight, rows)
+        forces[p.slaves] += rows
+        return forces
 
     def _output(self, dt):
         """The output of the last force evaluation, t^(N−1): elements, hits and centres of that step.

@@ -1,0 +1,317 @@
+"""Multi-particle FEM (docs/fem.md §7): the sphere mesh, the contact kernel against its numpy twin,
+and the checks of the periodic packing (Hertz, momentum and energy, the octant's simple-cubic
+scene, checkpoints)."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.optimize
+
+from fem_reference import Material, Simulation, WallSchedule, octant_mesh
+from fem_reference import _contact_kernels as kernels
+from fem_reference.element import ElementReference
+from fem_reference.mesh import boundary_faces, sphere_mesh
+from fem_reference.packing import Packing, PackingSimulation, time_step_factor
+
+R = 0.5e-3
+ELASTIC = Material(E=10e9, nu=0.3)
+PLASTIC = Material(E=10e9, nu=0.3, yield_stress=100e6)
+
+
+# ------------------------------------------------------------------------------------- sphere mesh
+@pytest.mark.parametrize("n, m", [(2, 1), (4, 3)])
+def test_sphere_mesh_is_the_octant_mirrored_with_merged_nodes(n, m):
+    sphere, octant = sphere_mesh(radius=R, n=n, m=m), octant_mesh(radius=R, n=n, m=m)
+    assert sphere.n_elements == 8 * octant.n_elements
+    assert sphere.volume() == pytest.approx(8 * octant.volume(), rel=1e-13)
+    assert sphere.volume_error() == pytest.approx(octant.volume_error(), abs=1e-13)
+    assert len(np.unique(sphere.points, axis=0)) == sphere.n_nodes  # merged: no two nodes coincide
+    assert np.array_equal(np.unique(sphere.cells), np.arange(sphere.n_nodes))  # every node used
+    # nodes: 8 per octant node, one for each mirror image that differs from it
+    zeros = (octant.points == 0.0).sum(axis=1)
+    assert sphere.n_nodes == int((8 // 2**zeros).sum())
+    np.testing.assert_allclose(np.sort(sphere.scaled_jacobians()), np.sort(np.tile(octant.scaled_jacobians(), 8)),
+                               rtol=0, atol=1e-12)
+    ElementReference(sphere.points, sphere.cells)  # raises on a Gauss-point Jacobian ≤ 0
+
+
+def test_sphere_surface_is_closed_outward_and_on_the_sphere():
+    sphere = sphere_mesh(radius=R, n=4, m=3)
+    faces = sphere.faces
+    assert len(faces) == 6 * (2 * sphere.n) ** 2
+    assert np.abs(np.linalg.norm(sphere.points[sphere.surface_nodes], axis=1) / R - 1).max() < 1e-14
+    edges = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    assert np.all(counts == 2)  # every edge shared by exactly two faces: closed
+    assert len(sphere.surface_nodes) - len(counts) + len(faces) == 2  # Euler characteristic of a sphere
+    x = sphere.points[faces]
+    area_vectors = 0.5 * np.cross(x[:, 2] - x[:, 0], x[:, 3] - x[:, 1])
+    assert np.all(np.einsum("fa,fa->f", area_vectors, x.mean(axis=1)) > 0.0)  # outward
+    np.testing.assert_allclose(area_vectors.sum(axis=0), 0.0, atol=1e-12 * R**2)
+    # divergence theorem with the flat-quad areas: V ≈ ⅓ Σ c·A, to the faces' curvature
+    assert np.einsum("fa,fa->", area_vectors, x.mean(axis=1)) / 3 == pytest.approx(sphere.volume(), rel=5e-3)
+    n, m = 2, 1  # the octant: 3n² on the sphere, n² + 2nm on each symmetry plane
+    assert len(boundary_faces(octant_mesh(radius=R, n=n, m=m).cells)) == 3 * n**2 + 3 * (n**2 + 2 * n * m)
+
+
+# ------------------------------------------------------------------------------ contact and twin
+def _patch(corners):
+    """c, e1, e2, e3 of bilinear faces (…, 4, 3)."""
+    x0, x1, x2, x3 = (corners[..., a, :] for a in range(4))
+    return ((x0 + x1 + x2 + x3) / 4, (-x0 + x1 + x2 - x3) / 4, (-x0 - x1 + x2 + x3) / 4, (x0 - x1 + x2 - x3) / 4)
+
+
+def twin_contacts(x, faces, face_particle, slaves, slave_particle, stiffness, surface_row, lengths, depth):
+    """Numpy twin of find_contacts + contact_forces: every face tried (no bins), the closest point by
+    scipy's root finder on its stationarity conditions (hybr). Returns ({(slave, face, image): (gap, xi, eta, normal, weight)}, rows, energy)."""
+    c, e1, e2, e3 = _patch(x[faces])
+    radii = np.linalg.norm(x[faces] - c[:, None], axis=2).max(axis=1)
+    candidates = {}
+    for s, node in enumerate(slaves):
+        y = x[node]
+        images = np.rint((y - c) / lengths).astype(int)
+        z = y - images * lengths
+        near = np.linalg.norm(z - c, axis=1) <= radii + depth
+        near &= ~((face_particle == slave_particle[s]) & np.all(images == 0, axis=1))
+        for f in np.flatnonzero(near):
+            def residual(t, f=f, z=z[f]):
+                return c[f] + t[0] * e1[f] + t[1] * e2[f] + t[0] * t[1] * e3[f] - z
+
+            def stationarity(t, f=f):  # ∂/∂(ξ, η) of ½|x(ξ, η) − z|²
+                r = residual(t)
+                return [r @ (e1[f] + t[1] * e3[f]), r @ (e2[f] + t[0] * e3[f])]
+            xi, eta = scipy.optimize.root(stationarity, [0.0, 0.0], method="hybr", tol=1e-14).x
+            if max(abs(xi), abs(eta)) > 1 + kernels.INSIDE_TOLERANCE:
+                continue
+            normal = np.cross(e1[f] + eta * e3[f], e2[f] + xi * e3[f])
+            normal /= np.linalg.norm(normal)
+            gap = -residual([xi, eta]) @ normal
+            if -depth < gap < 0:
+                key = (s, face_particle[f], tuple(images[f]))
+                candidates.setdefault(key, []).append((abs(gap), f, gap, xi, eta, normal))
+    hits, rows, energy = {}, np.zeros((len(slaves), 3)), 0.0
+    for (s, _, image), found in candidates.items():
+        closest = min(item[0] for item in found)
+        ties = [item for item in found if item[0] <= closest * (1 + kernels.TIE_TOLERANCE)]
+        for _, f, gap, xi, eta, normal in ties:
+            weight = 1.0 / len(ties)
+            hits[(s, f, image)] = (gap, xi, eta, normal, weight)
+            gradient = weight * stiffness[s] * gap * normal
+            energy += 0.5 * weight * stiffness[s] * gap**2
+            rows[s] += gradient
+            shape = 0.25 * np.array([(1 - xi) * (1 - eta), (1 + xi) * (1 - eta), (1 + xi) * (1 + eta), (1 - xi) * (1 + eta)])
+            for a in range(4):
+                rows[surface_row[faces[f, a]]] -= shape[a] * gradient
+    return hits, rows, energy
+
+
+def overlapping_state(seed=0):
+    """Three particles (n = 3) with contacts inside the cell, across its faces and with their own
+    images: built without overlaps in a cell 1.2× larger, then moved by the displacement into the
+    cell of ``lengths``, every node jiggled by 2e-3 R (no ties); (simulation, displacement, lengths)."""
+    centres = np.array([[0.95, 0.9, 0.5], [2.9, 1.0, 0.7], [1.75, 2.7, 0.56]]) * R
+    lengths = np.array([3.9, 3.6, 1.94]) * R
+    packing = Packing(1.2 * centres, R, 1.2 * lengths, n=3, m=2)
+    sim = PackingSimulation(packing, ELASTIC, WallSchedule(start=packing.lengths).hold(1e-6))
+    displacement = (centres - packing.centres)[packing.node_particle]
+    displacement += np.random.default_rng(seed).uniform(-2e-3 * R, 2e-3 * R, displacement.shape)
+    return sim, displacement, lengths
+
+
+def kernel_contacts(sim, displacement, lengths):
+    p = sim.packing
+    patches, radii = np.empty((len(p.faces), 12)), np.empty(len(p.faces))
+    reach = kernels.face_geometry(p.mesh.points, displacement, p.faces, patches, radii) + sim.depth
+    counts = np.maximum(1, (lengths // reach).astype(np.int64))
+    status = np.zeros(2, dtype=np.int64)
+    kernels.find_contacts(p.mesh.points, displacement, p.faces, p.face_particle, p.slaves, p.slave_particle,
+                          lengths, sim.depth, patches, radii, counts, sim.hit_face, sim.hit_image,
+                          sim.hit_coordinates, sim.hit_gap, sim.hit_normal, sim.hit_weight, status)
+    rows = np.empty((len(p.slaves), 3))
+    energy = kernels.contact_forces(p.faces, p.slaves, sim.stiffness, p.surface_row, sim.hit_face,
+                                    sim.hit_coordinates, sim.hit_gap, sim.hit_normal, sim.hit_weight, rows)
+    s, h = np.nonzero(sim.hit_face >= 0)
+    hits = {(a, sim.hit_face[a, b], tuple(sim.hit_image[a, b])):
+            (sim.hit_gap[a, b], *sim.hit_coordinates[a, b], sim.hit_normal[a, b], sim.hit_weight[a, b])
+            for a, b in zip(s, h)}
+    return hits, rows, energy, status
+
+
+def test_contact_kernel_equals_its_numpy_twin_across_the_periodic_cell():
+    sim, displacement, lengths = overlapping_state()
+    p = sim.packing
+    hits, rows, energy, status = kernel_contacts(sim, displacement, lengths)
+    twin_hits, twin_rows, twin_energy = twin_contacts(
+        p.mesh.points + displacement, p.faces, p.face_particle, p.slaves, p.slave_particle, sim.stiffness,
+        p.surface_row, lengths, sim.depth)
+    assert status.tolist() == [0, 0]
+    assert set(hits) == set(twin_hits)
+    pairs = {(p.slave_particle[s], p.face_particle[f], image) for s, f, image in hits}
+    pairs |= {(b, a, tuple(-np.array(image))) for a, b, image in pairs}  # either pass
+    assert (0, 1, (0, 0, 0)) in pairs and (1, 0, (1, 0, 0)) in pairs  # inside the cell and across x
+    assert (2, 0, (0, 1, 0)) in pairs and (2, 0, (0, 0, 0)) in pairs  # across y
+    assert {(a, image[2]) for a, b, image in pairs if a == b} == {(0, -1), (0, 1), (1, -1), (1, 1), (2, -1), (2, 1)}
+    for key, (gap, xi, eta, normal, weight) in hits.items():
+        t_gap, t_xi, t_eta, t_normal, t_weight = twin_hits[key]
+        assert gap == pytest.approx(t_gap, rel=1e-9, abs=1e-12 * R)
+        assert [xi, eta] == pytest.approx([t_xi, t_eta], abs=1e-9)
+        np.testing.assert_allclose(normal, t_normal, atol=1e-9)
+        assert weight == t_weight == 1.0
+    np.testing.assert_allclose(rows, twin_rows, rtol=0, atol=1e-9 * np.abs(twin_rows).max())
+    assert energy == pytest.approx(twin_energy, rel=1e-9)
+    np.testing.assert_allclose(rows.sum(axis=0), 0.0, atol=1e-12 * np.abs(rows).max())  # action = reaction
+
+
+def test_contact_force_is_the_gradient_of_the_contact_energy():
+    sim, displacement, lengths = overlapping_state(seed=1)
+    _, rows, _, _ = kernel_contacts(sim, displacement, lengths)
+    node = sim.packing.slaves[np.argmax(np.linalg.norm(rows, axis=1))]
+    row = sim.packing.surface_row[node]
+    step = 1e-7 * R
+    for axis in range(3):
+        shifted = [displacement.copy(), displacement.copy()]
+        shifted[0][node, axis] += step
+        shifted[1][node, axis] -= step
+        energies = [kernel_contacts(sim, u, lengths)[2] for u in shifted]
+        assert (energies[0] - energies[1]) / (2 * step) == pytest.approx(rows[row, axis], rel=1e-5)
+
+
+def test_pole_on_pole_ties_share_the_contact_and_keep_the_symmetry():
+    """Two pole nodes pressed into each other lie equally close to four faces of the other sphere:
+    all four act with weight ¼, so the force stays along the line of centres and has no moment."""
+    packing = Packing([[R, 1.5 * R, 1.5 * R], [3 * R, 1.5 * R, 1.5 * R]], R, [6 * R, 3 * R, 3 * R], n=4, m=3)
+    sim = PackingSimulation(packing, ELASTIC, WallSchedule(start=packing.lengths).hold(1e-6))
+    displacement = np.zeros_like(sim.displacement)
+    displacement[packing.node_particle == 1, 0] = -0.05 * R
+    hits, rows, _, _ = kernel_contacts(sim, displacement, packing.lengths)
+    assert sorted(h[-1] for h in hits.values()) == [0.25] * 8
+    x = packing.mesh.points[packing.slaves] + displacement[packing.slaves]
+    for particle in range(2):
+        mine = packing.slave_particle == particle
+        force = rows[mine].sum(axis=0)
+        assert abs(force[0]) > 0 and np.abs(force[1:]).max() < 1e-12 * abs(force[0])
+        moment = np.cross(x[mine] - packing.centres[particle], rows[mine]).sum(axis=0)
+        assert np.abs(moment).max() < 1e-12 * abs(force[0]) * R
+
+
+# --------------------------------------------------------------------------------- the simulation
+def chain(n, m):
+    """Two particles touching along x in a periodic cell 4R × 3R × 3R: each has two contacts."""
+    return Packing([[R, 1.5 * R, 1.5 * R], [3 * R, 1.5 * R, 1.5 * R]], R, [4 * R, 3 * R, 3 * R], n=n, m=m)
+
+
+def hertz_force(overlap):
+    """(4/3) E* √R* δ^(3/2), two equal spheres: E* = E/(2(1 − ν²)), R* = R/2."""
+    return 4 / 3 * ELASTIC.E / (2 * (1 - ELASTIC.nu**2)) * math.sqrt(R / 2) * overlap**1.5
+
+
+def test_two_elastic_particles_in_a_line_follow_hertz_and_balance_energy_and_stress():
+    """docs/fem.md §7.5 checks 2–4 at n = 4: F/F_Hertz at δ = 0.1 R (validation/studies/study_fem_packing.py
+    gives the mesh series), the energy balance, the contact virial against the elements' mean stress,
+    momentum, and the penetration the penalty allows."""
+    packing = chain(4, 3)
+    T1 = ELASTIC.fundamental_period(R)
+    overlap = 0.1 * R
+    cell = (WallSchedule(start=packing.lengths)
+            .move(duration=6 * T1, to=packing.lengths - [2 * overlap, 0, 0], damping=0.2, profile="smooth")
+            .hold(duration=4 * T1, damping=1.0))
+    outputs = PackingSimulation(packing, ELASTIC, cell).run(output_every=400)
+    out = outputs[-1]
+    assert out.pairs.tolist() == [[0, 1], [0, 1]] and sorted(out.pair_image[:, 0].tolist()) == [-1, 0]
+    force = np.abs(out.pair_force[:, 0])
+    assert force[0] == pytest.approx(force[1], rel=1e-6)
+    assert force.mean() / hertz_force(overlap) == pytest.approx(1.0, abs=HERTZ_TOLERANCE)
+    assert np.abs(out.pair_force[:, 1:]).max() < 0.03 * force.mean()
+    assert abs(out.energy_balance_error) < 1e-2
+    assert out.kinetic_energy < 1e-3 * out.external_work
+    assert out.contact_stress[0, 0] == pytest.approx(out.element_stress[0, 0], rel=1e-2)
+    assert out.contact_stress[0, 0] == pytest.approx(-force.mean() * out.lengths[0] / np.prod(out.lengths), rel=1e-3)
+    assert np.abs(out.momentum).max() < 1e-12 * force.mean() * cell.duration
+    assert out.max_penetration < 0.05 * overlap
+    assert out.hourglass_to_internal < 0.2
+    assert out.pair_area.min() > 0 and out.relative_density > packing.relative_density
+
+
+HERTZ_TOLERANCE = 0.25
+
+
+def test_an_undamped_collision_conserves_momentum_and_energy():
+    packing = chain(3, 2)
+    v = 0.01 * ELASTIC.shear_wave_speed
+    velocity = np.where(packing.node_particle[:, None] == 0, [v, 0.3 * v, 0.0], [-v, 0.0, 0.0])
+    T1 = ELASTIC.fundamental_period(R)
+    cell = WallSchedule(start=packing.lengths).hold(duration=3 * T1, damping=0.0)
+    sim = PackingSimulation(packing, ELASTIC, cell, initial_velocity=velocity)
+    momentum = sim.masses @ velocity
+    outputs = sim.run(output_every=50)
+    assert max(len(o.pairs) for o in outputs) == 2  # the particles met, inside the cell and across it
+    assert max(o.contact_energy for o in outputs) > 0.05 * sim.initial_kinetic_energy
+    for out in outputs:
+        np.testing.assert_allclose(out.momentum, momentum, rtol=0, atol=1e-12 * np.abs(momentum).max())
+        assert abs(out.energy_balance_error) < 5e-3
+        assert out.max_penetration < 0.02 * R
+
+
+def test_one_particle_in_a_cubic_cell_equals_the_octant_between_walls():
+    """docs/fem.md §7.5 check 1: the six images press the particle as the walls of the simple-cubic
+    scene do (the contact planes stay the cell's symmetry planes); n = 4, plastic."""
+    T1 = PLASTIC.fundamental_period(R)
+    walls = (WallSchedule(start=R).move(duration=6 * T1, to=0.95 * R, profile="smooth")
+             .hold(duration=2 * T1, damping=1.0))
+    octant = Simulation(octant_mesh(radius=R, n=4, m=3), PLASTIC, walls).run(output_every=10_000).final
+    packing = Packing([[R, R, R]], R, [2 * R] * 3, n=4, m=3)
+    cell = (WallSchedule(start=packing.lengths).move(duration=6 * T1, to=1.9 * R, profile="smooth")
+            .hold(duration=2 * T1, damping=1.0))
+    out = PackingSimulation(packing, PLASTIC, cell).run(output_every=10_000)[-1]
+    assert out.pairs.tolist() == [[0, 0]] * 3
+    assert sorted(map(tuple, out.pair_image.tolist())) == [(0, 0, 1), (0, 1, 0), (1, 0, 0)]
+    force = np.abs(out.pair_force).max(axis=1)
+    np.testing.assert_allclose(force, 4 * octant.wall_force, rtol=CUBIC_TOLERANCE)
+    assert out.plastic_dissipation == pytest.approx(8 * octant.plastic_dissipation, rel=2 * CUBIC_TOLERANCE)
+    assert -out.contact_stress.diagonal() == pytest.approx(force / (2 * R * 0.95) ** 2, rel=1e-3)
+
+
+CUBIC_TOLERANCE = 0.05
+
+
+def test_checkpoint_and_resume_reproduce_the_run_bit_for_bit(tmp_path):
+    packing = chain(3, 2)
+    T1 = ELASTIC.fundamental_period(R)
+    cell = WallSchedule(start=packing.lengths).move(duration=3 * T1, to=packing.lengths - [0.1 * R, 0, 0])
+    straight = PackingSimulation(packing, ELASTIC, cell)
+    straight.advance(150)
+    straight.save(tmp_path / "state.npz")
+    expected = straight.advance(100)
+    resumed = PackingSimulation(packing, ELASTIC, cell)
+    resumed.load(tmp_path / "state.npz")
+    out = resumed.advance(100)
+    assert np.array_equal(resumed.displacement, straight.displacement)
+    assert np.array_equal(out.pair_force, expected.pair_force) and out.external_work == expected.external_work
+
+
+def test_bad_input_raises_value_errors_naming_the_parameter():
+    with pytest.raises(ValueError, match="radii"):
+        Packing([[0, 0, 0]], -R, [3 * R] * 3, n=2, m=1)
+    with pytest.raises(ValueError, match="lengths"):
+        Packing([[0, 0, 0]], R, [3 * R, 0, 3 * R], n=2, m=1)
+    packing = Packing([[R, R, R], [2.5 * R, R, R]], R, [4 * R] * 3, n=2, m=1)
+    with pytest.raises(ValueError, match="overlap"):
+        PackingSimulation(packing, ELASTIC, WallSchedule(start=packing.lengths).hold(1e-6))
+    packing = chain(2, 1)
+    with pytest.raises(ValueError, match="cell"):
+        PackingSimulation(packing, ELASTIC, WallSchedule(start=[3 * R] * 3).hold(1e-6))
+    with pytest.raises(ValueError, match="penalty"):
+        PackingSimulation(packing, ELASTIC, WallSchedule(start=packing.lengths).hold(1e-6), penalty=0.0)
+    assert time_step_factor(1.0) == pytest.approx(1 / math.sqrt(2))
+
+
+def test_a_dem_random_packing_becomes_a_periodic_mesh_packing():
+    from dem_mini.packing import random_packing
+
+    dem = random_packing(8, R, 0.2, seed=1)
+    packing = Packing.from_dem(dem, n=2, m=1)
+    assert packing.n_particles == 8 and np.all((packing.centres >= 0) & (packing.centres < packing.lengths))
+    volume_ratio = 1 + sphere_mesh(1.0, 2, 1).volume_error()  # the discrete spheres are a little smaller
+    assert packing.relative_density == pytest.approx(dem.relative_density * volume_ratio, rel=1e-9)
+    assert len(packing.faces) == 8 * 6 * 16 and len(packing.slaves) == 8 * len(packing.template.surface_nodes)
