@@ -23,11 +23,20 @@ write run directories with full-particle histories (``python -m fem_reference`` 
 
 Walls with any normal (:class:`PlaneWall`, each on its own :class:`WallSchedule`) make the dies
 of the cubic lattices (:mod:`fem_reference.lattices`).
+
+Several full spheres (:func:`sphere_mesh`) in a periodic cell with driven lengths, touching each
+other through penalty contact, are :mod:`fem_reference.packing` (docs/fem.md §7)::
+
+    packing = Packing(centres, radii, lengths, n=6, m=4)
+    cell = WallSchedule(start=packing.lengths).move(duration=1e-5, to=0.97 * packing.lengths)
+    outputs = PackingSimulation(packing, material, cell).run()
+    print(outputs[-1].contact_stress, outputs[-1].pair_force)
 """
 
 from .element import ElementReference, Solid, hourglass_moduli
 from .material import VOLUMETRIC_FUNCTIONS, Material, MaterialState, volumetric_pressure
-from .mesh import HexMesh, OctantMesh, hexahedron_volumes, octant_mesh, scaled_jacobians
+from .mesh import HexMesh, OctantMesh, SphereMesh, boundary_faces, hexahedron_volumes, octant_mesh, scaled_jacobians, sphere_mesh
+from .packing import Packing, PackingOutput, PackingSimulation
 from .solver import Output, RunResult, Simulation
 from .quality import QualityWarning, force_smoothness, quality_warnings
 from .lattices import LATTICES, Lattice, octant_cell_volume
@@ -49,15 +58,20 @@ __all__ = [
     "MaterialState",
     "OctantMesh",
     "Output",
+    "Packing",
+    "PackingOutput",
+    "PackingSimulation",
     "PlaneWall",
     "QualityWarning",
     "RunResult",
     "Scene",
     "Simulation",
     "Solid",
+    "SphereMesh",
     "VOLUMETRIC_FUNCTIONS",
     "WallSchedule",
     "WallSet",
+    "boundary_faces",
     "column_docs",
     "element_fields",
     "force_smoothness",
@@ -70,6 +84,7 @@ __all__ = [
     "outer_faces",
     "quality_warnings",
     "scaled_jacobians",
+    "sphere_mesh",
     "triaxial",
     "volumetric_pressure",
 ]

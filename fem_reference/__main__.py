@@ -4,6 +4,8 @@
     python -m fem_reference triaxial --rates 1,0.5,0.5 --nu 0.3 --yield-stress 100e6 --out DIR
     python -m fem_reference triaxial --rates 1,0,0/0,1,1 --to 0.78/0.78 --nu 0.3 --out DIR   # two stages
     python -m fem_reference lattice --kind fcc --density 1.1 --nu 0.3 --yield-stress 100e6 --out DIR
+    python -m fem_reference packing --n-particles 16 --seed 1 --to-density 0.95 --path hydrostatic --nu 0.3 --out DIR
+    python -m fem_reference packing --from final_packing.npz --to-density 0.9 --path closed_die --nu 0.3 --out DIR
     python -m fem_reference --resume DIR
 
 E = 10 GPa and R = 0.5 mm by default; m defaults to round(2n/3). A checkpoint is written every
@@ -13,7 +15,9 @@ checkpoint and gives the same history as an uninterrupted run. A triaxial path o
 separates them by "/" (``--rates`` and ``--to``). A lattice scene ends at ``--to`` (ρ of the
 nearest-neighbour walls) or ``--density`` (nominal relative density, default 1.1033). Errors are
 one line on standard error (:mod:`densecontact.cli`). Columns: ``fem_reference.scenes.COLUMN_DOCS``,
-``Scene.column_docs()``.
+``Scene.column_docs()``. ``packing`` compresses a periodic packing of meshed spheres (docs/fem.md §7),
+from a ``dem_mini`` packing file or from ``dem_mini.random_packing`` at ``--start-density``;
+columns ``fem_reference.packing_run.COLUMNS``, the contact pairs in ``contacts.npz``.
 """
 
 import argparse
@@ -27,6 +31,8 @@ from .material import Material
 from .mesh import octant_mesh
 from .lattices import LATTICES
 from .scenes import DEFAULT_DAMPING, DEFAULT_LOADING_PERIODS, DEFAULT_RAMP_PERIODS, Scene, hydrostatic, lattice, triaxial
+from .packing import Packing
+from .packing_run import PATHS, PackingScene
 
 
 PROG = "python -m fem_reference"
@@ -79,7 +85,61 @@ def _parser():
     lat.add_argument("--to", type=float, default=None, help="final ρ = d_nn/R_p0 of the nearest-neighbour walls")
     lat.add_argument("--density", type=float, default=None, help="final nominal relative density (1.1033)")
     _scene_options(lat, axis_walls=False)
+    _packing_options(commands.add_parser("packing", help="a periodic packing of meshed spheres (MPFEM)"))
     return parser
+
+
+def _packing_options(parser):
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--from", dest="source", metavar="NPZ", help="a dem_mini packing file (positions, radii, lengths)")
+    source.add_argument("--n-particles", type=int, help="particles of a dem_mini.random_packing")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the random packing (1)")
+    parser.add_argument("--start-density", type=float, default=0.55, help="relative density of the random packing (0.55)")
+    parser.add_argument("--polydispersity", type=float, default=0.0, help="radius coefficient of variation (0)")
+    parser.add_argument("--to-density", type=float, required=True, help="final relative density")
+    parser.add_argument("--path", choices=PATHS, default="hydrostatic", help="strain path (hydrostatic)")
+    parser.add_argument("--E", type=float, default=10e9, help="Young's modulus [Pa] (10e9)")
+    parser.add_argument("--nu", type=float, required=True, help="Poisson's ratio")
+    parser.add_argument("--yield-stress", type=float, default=None, help="σy [Pa] (omit: elastic)")
+    parser.add_argument("--volumetric", default="quadratic", help="U(J): quadratic, simo_hughes, logarithmic")
+    parser.add_argument("--radius", type=float, default=0.5e-3, help="mean radius of a random packing [m] (0.5e-3)")
+    parser.add_argument("--n", type=int, default=6, help="inner-cube elements per octant edge (6)")
+    parser.add_argument("--m", type=int, default=None, help="radial shell elements (round(2n/3))")
+    parser.add_argument("--loading-periods", type=float, default=DEFAULT_LOADING_PERIODS,
+                        help=f"loading time in fundamental periods T1 ({DEFAULT_LOADING_PERIODS:g})")
+    parser.add_argument("--damping", type=float, default=DEFAULT_DAMPING, help=f"damping ratio ({DEFAULT_DAMPING:g})")
+    parser.add_argument("--ramp-periods", type=float, default=DEFAULT_RAMP_PERIODS,
+                        help=f"smooth start from rest [T1] ({DEFAULT_RAMP_PERIODS:g})")
+    parser.add_argument("--hold-periods", type=float, default=0.0, help="damped hold after loading [T1] (0)")
+    parser.add_argument("--outputs", type=int, default=100, help="history rows (100)")
+    parser.add_argument("--penalty", type=float, default=1.0, help="contact stiffness α (1)")
+    parser.add_argument("--time-step-safety", type=float, default=0.85, help="Δt / (L_e/c_d) before the contact factor (0.85)")
+    parser.add_argument("--out", required=True, help="run directory")
+    _checkpoint_option(parser, argparse.SUPPRESS)
+
+
+def _build_packing(args):
+    from dem_mini.packing import Packing as DemPacking, random_packing
+
+    material = Material(E=args.E, nu=args.nu, yield_stress=args.yield_stress, volumetric=args.volumetric)
+    m = args.m if args.m is not None else max(1, round(2 * args.n / 3))
+    if args.source is not None:
+        dem = DemPacking.load(args.source)
+    else:
+        dem = random_packing(args.n_particles, args.radius, args.start_density, seed=args.seed,
+                             polydispersity=args.polydispersity)
+    return PackingScene(material, Packing.from_dem(dem, n=args.n, m=m), args.path, args.to_density,
+                        loading_periods=args.loading_periods, ramp_periods=args.ramp_periods,
+                        hold_periods=args.hold_periods, damping=args.damping, outputs=args.outputs,
+                        penalty=args.penalty, time_step_safety=args.time_step_safety)
+
+
+def _run_packing(scene, out, resume, checkpoint_every):
+    print(f"fem_reference packing: {scene.packing!r}, {scene.options['path']} to D = "
+          f"{scene.options['to_density']:g} → {out}", file=sys.stderr)
+    history = scene.run(out, resume=resume, checkpoint_every=checkpoint_every)
+    print(f"done: {len(history['time'])} rows, final D = {history['relative_density'][-1]:.4f}, "
+          f"σ_xx = {history['stress_xx'][-1]:.5g} Pa, {int(history['contacts'][-1])} contacts")
 
 
 def _triple(name, text):
@@ -129,6 +189,11 @@ def scene_from_arguments(argv):
 
 
 def _run(args):
+    if args.scene == "packing":
+        return _run_packing(_build_packing(args), io.run_directory(args.out, "--out"), False, args.checkpoint_every)
+    record = io.existing_run(io.run_directory(args.resume, "--resume"), "fem_reference") if args.resume else None
+    if record is not None and record["kind"] == "fem_reference.packing":
+        return _run_packing(PackingScene.from_directory(args.resume), args.resume, True, args.checkpoint_every)
     if args.resume:
         scene, options = Scene.from_run(io.run_directory(args.resume, "--resume"))
         out, frames, resume = args.resume, options["frames"], True
@@ -149,7 +214,7 @@ def main(argv=None):
     parser = _parser()
     args = parser.parse_args(argv)
     if (args.resume is None) == (args.scene is None):
-        parser.error("give a scene (hydrostatic, triaxial or lattice) or --resume DIR")
+        parser.error("give a scene (hydrostatic, triaxial, lattice or packing) or --resume DIR")
     out = args.resume or args.out
     return run_command(PROG, lambda: _run(args), resume_hint=f"{PROG} --resume {shlex.quote(out)}")
 

@@ -12,7 +12,9 @@ from fem_reference import Material, Simulation, WallSchedule, octant_mesh
 from fem_reference import _contact_kernels as kernels
 from fem_reference.element import ElementReference
 from fem_reference.mesh import boundary_faces, sphere_mesh
+from fem_reference.__main__ import main
 from fem_reference.packing import Packing, PackingSimulation, time_step_factor
+from fem_reference.packing_run import COLUMNS, PackingScene, cell_schedule
 
 R = 0.5e-3
 ELASTIC = Material(E=10e9, nu=0.3)
@@ -207,9 +209,10 @@ def hertz_force(overlap):
 
 
 def test_two_elastic_particles_in_a_line_follow_hertz_and_balance_energy_and_stress():
-    """docs/fem.md §7.5 checks 2–4 at n = 4: F/F_Hertz at δ = 0.1 R (validation/studies/study_fem_packing.py
-    gives the mesh series), the energy balance, the contact virial against the elements' mean stress,
-    momentum, and the penetration the penalty allows."""
+    """docs/fem.md §7.5 checks 2–4 at n = 4, δ = 0.1 R per contact: F/F_Hertz (the contact radius is
+    about one face here, so the mesh error is large: 0.82; validation/studies/study_fem_packing.py gives
+    0.49, 0.83, 0.97 for n = 4, 6, 8 at δ = 0.05 R), the energy balance, the contact virial against
+    the elements' mean stress, momentum, and the penetration the penalty allows."""
     packing = chain(4, 3)
     T1 = ELASTIC.fundamental_period(R)
     overlap = 0.1 * R
@@ -221,31 +224,31 @@ def test_two_elastic_particles_in_a_line_follow_hertz_and_balance_energy_and_str
     assert out.pairs.tolist() == [[0, 1], [0, 1]] and sorted(out.pair_image[:, 0].tolist()) == [-1, 0]
     force = np.abs(out.pair_force[:, 0])
     assert force[0] == pytest.approx(force[1], rel=1e-6)
-    assert force.mean() / hertz_force(overlap) == pytest.approx(1.0, abs=HERTZ_TOLERANCE)
+    assert 0.75 < force.mean() / hertz_force(overlap) < 1.0  # measured 0.818
     assert np.abs(out.pair_force[:, 1:]).max() < 0.03 * force.mean()
     assert abs(out.energy_balance_error) < 1e-2
     assert out.kinetic_energy < 1e-3 * out.external_work
     assert out.contact_stress[0, 0] == pytest.approx(out.element_stress[0, 0], rel=1e-2)
-    assert out.contact_stress[0, 0] == pytest.approx(-force.mean() * out.lengths[0] / np.prod(out.lengths), rel=1e-3)
+    # σ_xx V = Σ F_x (i L + g n)_x: the contact across the cell's face carries F L, both gaps g a little more
+    assert out.contact_stress[0, 0] == pytest.approx(-force.mean() * out.lengths[0] / np.prod(out.lengths), rel=5e-3)
     assert np.abs(out.momentum).max() < 1e-12 * force.mean() * cell.duration
     assert out.max_penetration < 0.05 * overlap
     assert out.hourglass_to_internal < 0.2
     assert out.pair_area.min() > 0 and out.relative_density > packing.relative_density
 
 
-HERTZ_TOLERANCE = 0.25
-
 
 def test_an_undamped_collision_conserves_momentum_and_energy():
     packing = chain(3, 2)
     v = 0.01 * ELASTIC.shear_wave_speed
-    velocity = np.where(packing.node_particle[:, None] == 0, [v, 0.3 * v, 0.0], [-v, 0.0, 0.0])
+    velocity = np.where(packing.node_particle[:, None] == 0, [-v, 0.3 * v, 0.0], [v, 0.0, 0.0])
     T1 = ELASTIC.fundamental_period(R)
     cell = WallSchedule(start=packing.lengths).hold(duration=3 * T1, damping=0.0)
     sim = PackingSimulation(packing, ELASTIC, cell, initial_velocity=velocity)
     momentum = sim.masses @ velocity
     outputs = sim.run(output_every=50)
-    assert max(len(o.pairs) for o in outputs) == 2  # the particles met, inside the cell and across it
+    images = {tuple(image) for o in outputs for image in o.pair_image.tolist()}
+    assert images == {(-1, 0, 0)}  # the particles met across the cell's face x = 0
     assert max(o.contact_energy for o in outputs) > 0.05 * sim.initial_kinetic_energy
     for out in outputs:
         np.testing.assert_allclose(out.momentum, momentum, rtol=0, atol=1e-12 * np.abs(momentum).max())
@@ -266,13 +269,13 @@ def test_one_particle_in_a_cubic_cell_equals_the_octant_between_walls():
     out = PackingSimulation(packing, PLASTIC, cell).run(output_every=10_000)[-1]
     assert out.pairs.tolist() == [[0, 0]] * 3
     assert sorted(map(tuple, out.pair_image.tolist())) == [(0, 0, 1), (0, 1, 0), (1, 0, 0)]
-    force = np.abs(out.pair_force).max(axis=1)
-    np.testing.assert_allclose(force, 4 * octant.wall_force, rtol=CUBIC_TOLERANCE)
-    assert out.plastic_dissipation == pytest.approx(8 * octant.plastic_dissipation, rel=2 * CUBIC_TOLERANCE)
+    axes = np.argmax(np.abs(out.pair_image), axis=1)
+    force = np.abs(out.pair_force[np.argsort(axes), np.sort(axes)])  # per axis x, y, z
+    np.testing.assert_allclose(force, 4 * octant.wall_force, rtol=0.01)  # measured 0.5–0.6 %
+    assert out.elastic_energy == pytest.approx(8 * octant.elastic_energy, rel=0.02)  # 1.0 %
+    assert out.plastic_dissipation == pytest.approx(8 * octant.plastic_dissipation, rel=0.07)  # 5 %
     assert -out.contact_stress.diagonal() == pytest.approx(force / (2 * R * 0.95) ** 2, rel=1e-3)
 
-
-CUBIC_TOLERANCE = 0.05
 
 
 def test_checkpoint_and_resume_reproduce_the_run_bit_for_bit(tmp_path):
@@ -315,3 +318,59 @@ def test_a_dem_random_packing_becomes_a_periodic_mesh_packing():
     volume_ratio = 1 + sphere_mesh(1.0, 2, 1).volume_error()  # the discrete spheres are a little smaller
     assert packing.relative_density == pytest.approx(dem.relative_density * volume_ratio, rel=1e-9)
     assert len(packing.faces) == 8 * 6 * 16 and len(packing.slaves) == 8 * len(packing.template.surface_nodes)
+
+
+# ------------------------------------------------------------------------------ scenes and the CLI
+def small_scene(path="closed_die"):
+    packing = Packing([[R, 1.5 * R, 1.5 * R], [3 * R, 1.5 * R, 1.5 * R]], R, [4 * R, 3 * R, 3 * R], n=2, m=1)
+    return PackingScene(PLASTIC, packing, path, to_density=1.03 * packing.relative_density, loading_periods=4.0,
+                        ramp_periods=1.0, hold_periods=1.0, outputs=6)
+
+
+@pytest.mark.parametrize("path, moving", [("closed_die", [True, False, False]), ("hydrostatic", [True] * 3)])
+def test_cell_schedules_reach_the_density_at_constant_rate(path, moving):
+    lengths, T1 = np.array([4 * R, 3 * R, 3 * R]), 1e-6
+    cell = cell_schedule(lengths, path, 0.7, 0.5, T1, loading_periods=10.0, ramp_periods=2.0, hold_periods=1.0)
+    assert 0.5 * np.prod(lengths) / np.prod(cell.position(10 * T1)) == pytest.approx(0.7, rel=1e-12)
+    np.testing.assert_array_equal(cell.position(11 * T1), cell.position(10 * T1))  # the hold
+    assert (cell.position(5 * T1) != lengths).tolist() == moving
+    rates = [(cell.position(t + T1) - cell.position(t)) / T1 for t in (3 * T1, 6 * T1)]
+    np.testing.assert_allclose(rates[0], rates[1], rtol=1e-12, atol=0)  # constant after the ramp
+    with pytest.raises(ValueError, match="to_density"):
+        cell_schedule(lengths, path, 0.4, 0.5, T1)
+
+
+def test_a_packing_run_resumes_to_the_history_of_an_uninterrupted_one(tmp_path, monkeypatch):
+    straight = small_scene().run(tmp_path / "straight")
+    assert len(straight["time"]) == 6 and straight["contacts"][-1] == 2
+    assert straight["relative_density"][-1] == pytest.approx(1.03 * small_scene().packing.relative_density, rel=1e-9)
+    advance, calls = PackingSimulation.advance, []
+
+    def failing(self, n_steps):
+        calls.append(n_steps)
+        if len(calls) == 4:
+            raise RuntimeError("killed")
+        return advance(self, n_steps)
+
+    monkeypatch.setattr(PackingSimulation, "advance", failing)
+    with pytest.raises(RuntimeError, match="killed"):
+        small_scene().run(tmp_path / "resumed", checkpoint_every=0.0)
+    monkeypatch.setattr(PackingSimulation, "advance", advance)
+    resumed = PackingScene.from_directory(tmp_path / "resumed").run(tmp_path / "resumed", resume=True)
+    for column in COLUMNS:
+        np.testing.assert_array_equal(resumed[column], straight[column], err_msg=column)
+    contacts = [np.load(tmp_path / name / "contacts.npz") for name in ("straight", "resumed")]
+    for key in ("offsets", "pairs", "pair_image", "pair_force", "pair_area", "pair_nodes"):
+        np.testing.assert_array_equal(contacts[0][key], contacts[1][key], err_msg=key)
+
+
+def test_the_cli_compresses_a_random_packing_into_a_run_directory(tmp_path):
+    out = tmp_path / "run"
+    status = main(["packing", "--n-particles", "17", "--seed", "1", "--start-density", "0.5", "--to-density", "0.505",
+                   "--path", "hydrostatic", "--nu", "0.3", "--yield-stress", "100e6", "--n", "2",
+                   "--loading-periods", "2", "--ramp-periods", "0.5", "--outputs", "2", "--out", str(out)])
+    assert status == 0
+    history = np.load(out / "history.npz")
+    assert history["relative_density"][-1] == pytest.approx(0.505 * (1 + sphere_mesh(1.0, 2, 1).volume_error()),
+                                                            rel=1e-6)
+    assert (out / "contacts.npz").exists() and (out / "checkpoint.npz").exists()

@@ -116,7 +116,8 @@ def cubic_table(meshes=((4, 3), (6, 4)), wall=0.95, periods=8.0):
         cell = (WallSchedule(start=packing.lengths)
                 .move(duration=periods * T1, to=2 * wall * RADIUS, profile="smooth").hold(duration=2 * T1, damping=1.0))
         out = PackingSimulation(packing, PLASTIC, cell).run(output_every=10_000)[-1]
-        force = np.abs(out.pair_force).max(axis=1)  # one contact per axis
+        axes = np.argmax(np.abs(out.pair_image), axis=1)
+        force = np.abs(out.pair_force[np.argsort(axes), np.sort(axes)])  # one contact per axis x, y, z
         reference = 4 * octant.wall_force
         print(f"{n}  {m}  {np.array2string(force / reference, precision=4)}  "
               f"{out.elastic_energy / (8 * octant.elastic_energy):10.4f}  "
