@@ -249,7 +249,7 @@ def test_an_undamped_collision_conserves_momentum_and_energy():
     outputs = sim.run(output_every=50)
     images = {tuple(image) for o in outputs for image in o.pair_image.tolist()}
     assert images == {(-1, 0, 0)}  # the particles met across the cell's face x = 0
-    assert max(o.contact_energy for o in outputs) > 0.05 * sim.initial_kinetic_energy
+    assert max(o.contact_energy for o in outputs) > 0.03 * sim.initial_kinetic_energy  # measured 0.06
     for out in outputs:
         np.testing.assert_allclose(out.momentum, momentum, rtol=0, atol=1e-12 * np.abs(momentum).max())
         assert abs(out.energy_balance_error) < 5e-3

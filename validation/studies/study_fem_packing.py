@@ -6,9 +6,10 @@
 - two elastic particles in a line (a periodic chain) against Hertz, on two meshes;
 - one particle in a cubic cell (contact with its own images) against the octant's simple-cubic
   scene (rigid walls);
+- an undamped collision: momentum and energy;
 - element-steps per second of a packing step against the octant's, in the same process.
 
-    python -m validation.studies.study_fem_packing [critical|hertz|cubic|speed ...]
+    python -m validation.studies.study_fem_packing [critical|hertz|cubic|collision|speed ...]
 """
 
 import math
@@ -126,6 +127,24 @@ def cubic_table(meshes=((4, 3), (6, 4)), wall=0.95, periods=8.0):
               f"{force.mean() / (PLASTIC.yield_stress * math.pi * RADIUS**2):10.4f}")
 
 
+def collision_table(n=3, m=2):
+    """An undamped collision across the cell face x = 0: momentum and energy over the run."""
+    print(f"\nundamped collision of two elastic particles across the cell face (n = {n}, m = {m})")
+    packing = chain(n, m)
+    v = 0.01 * ELASTIC.shear_wave_speed
+    velocity = np.where(packing.node_particle[:, None] == 0, [-v, 0.3 * v, 0.0], [v, 0.0, 0.0])
+    cell = WallSchedule(start=packing.lengths).hold(duration=3 * ELASTIC.fundamental_period(RADIUS), damping=0.0)
+    sim = PackingSimulation(packing, ELASTIC, cell, initial_velocity=velocity)
+    momentum = sim.masses @ velocity
+    outputs = sim.run(output_every=20)
+    drift = max(np.abs(o.momentum - momentum).max() for o in outputs) / np.abs(momentum).max()
+    error = max(abs(o.energy_balance_error) for o in outputs)
+    peak = max(o.contact_energy for o in outputs) / sim.initial_kinetic_energy
+    penetration = max(o.max_penetration for o in outputs) / RADIUS
+    print(f"steps {sim.step}, max |Δp|/|p| = {drift:.2e}, max |energy error| = {error:.2e}, "
+          f"peak E_c/E_kin,0 = {peak:.3f}, max penetration = {penetration:.4f} R")
+
+
 def speed_table(n=6, m=4, steps=100):
     """Element-steps per second: a loaded chain (contact on) and the octant's hydrostatic scene."""
     print(f"\nelement-steps per second, {numba.get_num_threads()} thread(s), {steps} steps after warm-up")
@@ -144,6 +163,7 @@ def speed_table(n=6, m=4, steps=100):
 
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()}")
-    tables = {"critical": critical_table, "hertz": hertz_table, "cubic": cubic_table, "speed": speed_table}
+    tables = {"critical": critical_table, "hertz": hertz_table, "cubic": cubic_table, "collision": collision_table,
+              "speed": speed_table}
     for name in sys.argv[1:] or tables:
         tables[name]()
