@@ -11,7 +11,7 @@ and before an optional damped hold, and writes a run directory::
     contacts.npz        per output row r the pairs rows[offsets[r]:offsets[r + 1]]: particles,
                         image, force on the first [N], area [m²], slave nodes
     checkpoint.npz      the simulation state, the rows written and the contact lists
-    outcome.json        status, steps, wall time
+    outcome.json        status, steps, wall time, the end-of-run warnings (:func:`quality_warnings`)
 
 ``run(out, resume=True)`` continues from the last checkpoint and gives the history of an
 uninterrupted run.
@@ -19,6 +19,7 @@ uninterrupted run.
 
 import math
 import time as wall_clock
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from densecontact import checks, io
 
 from .material import Material
 from .packing import Packing, PackingSimulation
+from .quality import LIMITS, QualityWarning
 from .walls import WallSchedule
 
 PATHS = ("hydrostatic", "closed_die")
@@ -41,6 +43,15 @@ COLUMNS = (
 """History columns (SI units; stresses Cauchy from the contact virial, tension > 0;
 ``element_stress_*`` the elements' volume average; ``contacts`` the number of contact pairs)."""
 _PAIR_FIELDS = ("pairs", "pair_image", "pair_force", "pair_area", "pair_nodes")
+PACKING_LIMITS = {
+    "hourglass_to_internal": LIMITS["hourglass_to_internal"],
+    "kinetic_to_internal": LIMITS["kinetic_to_internal"],
+    "energy_balance_error": 0.01,
+    "stress_mismatch": 0.02,
+}
+"""End-of-run acceptance limits of a packing (docs/fem.md §7.6): the octant's hourglass share at the
+end and kinetic share over the second half of the run, |energy-balance error| at the end, and
+|p_c − p_e|/|p_e| at the end, p the mean stress of the contact virial and of the elements."""
 
 
 def cell_schedule(lengths, path, to_density, density, period, loading_periods=30.0, ramp_periods=2.0,
@@ -131,6 +142,25 @@ class PackingScene:
         return _Run(self, Path(out), resume, checkpoint_every).execute()
 
 
+def quality_measures(history):
+    """The measures :data:`PACKING_LIMITS` bounds, from a packing history (dict name → float)."""
+    half = len(history["time"]) // 2
+    contact = sum(history[f"stress_{a}{a}"][-1] for a in "xyz")
+    element = sum(history[f"element_stress_{a}{a}"][-1] for a in "xyz")
+    return {
+        "hourglass_to_internal": float(history["hourglass_to_internal"][-1]),
+        "kinetic_to_internal": float(np.max(history["kinetic_to_internal"][half:])),
+        "energy_balance_error": float(abs(history["energy_balance_error"][-1])),
+        "stress_mismatch": float(abs(contact - element) / abs(element)) if element != 0.0 else 0.0,
+    }
+
+
+def quality_warnings(history):
+    """Messages for every measure of :func:`quality_measures` above its limit (empty: all good)."""
+    return [f"{name} = {value:.3g} exceeds {PACKING_LIMITS[name]:g}"
+            for name, value in quality_measures(history).items() if not value <= PACKING_LIMITS[name]]
+
+
 def history_row(output):
     """The :data:`COLUMNS` of one :class:`PackingOutput`."""
     s, e = output.contact_stress, output.element_stress
@@ -203,7 +233,7 @@ class _Run:
         scene, sim = self.scene, self.sim
         end, outputs = scene.cell.duration, scene.options["outputs"]
         started = last = wall_clock.perf_counter()
-        status = "interrupted"
+        status, flagged = "interrupted", []
         try:
             while self.next_output <= outputs:
                 target = end * self.next_output / outputs
@@ -219,6 +249,7 @@ class _Run:
                     last = now
             status = "finished"
             self._checkpoint(self.elapsed + wall_clock.perf_counter() - started)
+            flagged = quality_warnings(self.history.as_arrays())
         except Exception as error:
             status = f"failed: {error}"
             raise
@@ -227,5 +258,8 @@ class _Run:
             io.atomic_write_json(self.directory / "outcome.json", {
                 "status": status, "steps": sim.step, "rows": len(self.history),
                 "wall_time_seconds": self.elapsed + wall_clock.perf_counter() - started,
+                "warnings": flagged,
             })
+        for message in flagged:
+            warnings.warn(f"{self.directory}: {message}", QualityWarning, stacklevel=3)
         return self.history.as_arrays()

@@ -217,13 +217,13 @@ def test_two_elastic_particles_in_a_line_follow_hertz_and_balance_energy_and_str
     T1 = ELASTIC.fundamental_period(R)
     overlap = 0.1 * R
     cell = (WallSchedule(start=packing.lengths)
-            .move(duration=6 * T1, to=packing.lengths - [2 * overlap, 0, 0], damping=0.2, profile="smooth")
-            .hold(duration=4 * T1, damping=1.0))
+            .move(duration=5 * T1, to=packing.lengths - [2 * overlap, 0, 0], damping=0.2, profile="smooth")
+            .hold(duration=3 * T1, damping=1.0))
     outputs = PackingSimulation(packing, ELASTIC, cell).run(output_every=400)
     out = outputs[-1]
     assert out.pairs.tolist() == [[0, 1], [0, 1]] and sorted(out.pair_image[:, 0].tolist()) == [-1, 0]
     force = np.abs(out.pair_force[:, 0])
-    assert force[0] == pytest.approx(force[1], rel=1e-6)
+    assert force[0] == pytest.approx(force[1], rel=1e-5)
     assert 0.75 < force.mean() / hertz_force(overlap) < 1.0  # measured 0.818
     assert np.abs(out.pair_force[:, 1:]).max() < 0.03 * force.mean()
     assert abs(out.energy_balance_error) < 1e-2

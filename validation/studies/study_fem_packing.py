@@ -6,10 +6,10 @@
 - two elastic particles in a line (a periodic chain) against Hertz, on two meshes;
 - one particle in a cubic cell (contact with its own images) against the octant's simple-cubic
   scene (rigid walls);
-- an undamped collision: momentum and energy;
+- an undamped collision: momentum and energy; the energy balance of a chain at two rates;
 - element-steps per second of a packing step against the octant's, in the same process.
 
-    python -m validation.studies.study_fem_packing [critical|hertz|cubic|collision|speed ...]
+    python -m validation.studies.study_fem_packing [critical|hertz|cubic|collision|energy|speed ...]
 """
 
 import math
@@ -145,6 +145,22 @@ def collision_table(n=3, m=2):
           f"peak E_c/E_kin,0 = {peak:.3f}, max penetration = {penetration:.4f} R")
 
 
+def energy_table(n=4, m=3):
+    """Energy balance of a chain compressed by 0.2 R per contact at constant rate, two loading times."""
+    print(f"\nenergy balance of a chain at constant rate (n = {n}, m = {m}), 0.2 R per contact")
+    print("material  periods  steps  error    damping/W  contact/W  kinetic/W")
+    for material, name in ((ELASTIC, "elastic"), (PLASTIC, "plastic")):
+        for periods in (6.0, 24.0):
+            packing = chain(n, m)
+            cell = WallSchedule(start=packing.lengths).move(
+                duration=periods * material.fundamental_period(RADIUS), to=packing.lengths - [0.4 * RADIUS, 0, 0])
+            sim = PackingSimulation(packing, material, cell)
+            out = sim.run(output_every=10_000)[-1]
+            work = out.external_work
+            print(f"{name:8s}  {periods:7.0f}  {sim.step:5d}  {out.energy_balance_error:7.4f}  "
+                  f"{out.damping_dissipation / work:9.3f}  {out.contact_energy / work:9.4f}  {out.kinetic_energy / work:9.4f}")
+
+
 def speed_table(n=6, m=4, steps=100):
     """Element-steps per second: a loaded chain (contact on) and the octant's hydrostatic scene."""
     print(f"\nelement-steps per second, {numba.get_num_threads()} thread(s), {steps} steps after warm-up")
@@ -164,6 +180,6 @@ def speed_table(n=6, m=4, steps=100):
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()}")
     tables = {"critical": critical_table, "hertz": hertz_table, "cubic": cubic_table, "collision": collision_table,
-              "speed": speed_table}
+              "energy": energy_table, "speed": speed_table}
     for name in sys.argv[1:] or tables:
         tables[name]()
