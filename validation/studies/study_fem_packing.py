@@ -155,7 +155,7 @@ def energy_table(n=4, m=3):
             cell = WallSchedule(start=packing.lengths).move(
                 duration=periods * material.fundamental_period(RADIUS), to=packing.lengths - [0.4 * RADIUS, 0, 0])
             sim = PackingSimulation(packing, material, cell)
-            out = sim.run(output_every=10_000)[-1]
+            out = sim.run(output_every=200)[-1]  # Δt follows the flattening elements every 200 steps
             work = out.external_work
             print(f"{name:8s}  {periods:7.0f}  {sim.step:5d}  {out.energy_balance_error:7.4f}  "
                   f"{out.damping_dissipation / work:9.3f}  {out.contact_energy / work:9.4f}  {out.kinetic_energy / work:9.4f}")
