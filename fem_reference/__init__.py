@@ -35,7 +35,9 @@ other through penalty contact, are :mod:`fem_reference.packing` (docs/fem.md §7
 
 from .element import ElementReference, Solid, hourglass_moduli
 from .material import VOLUMETRIC_FUNCTIONS, Material, MaterialState, volumetric_pressure
-from .mesh import HexMesh, OctantMesh, SphereMesh, boundary_faces, hexahedron_volumes, octant_mesh, scaled_jacobians, sphere_mesh
+from .mesh import (
+    HexMesh, OctantMesh, SphereMesh, boundary_faces, hexahedron_volumes, octant_mesh, scaled_jacobians, sphere_mesh,
+)
 from .packing import Packing, PackingOutput, PackingSimulation
 from .solver import Output, RunResult, Simulation
 from .quality import QualityWarning, force_smoothness, quality_warnings

@@ -91,7 +91,8 @@ def _parser():
 
 def _packing_options(parser):
     source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--from", dest="source", metavar="NPZ", help="a dem_mini packing file (positions, radii, lengths)")
+    source.add_argument("--from", dest="source", metavar="NPZ",
+                        help="a dem_mini packing file (positions, radii, lengths)")
     source.add_argument("--n-particles", type=int, help="particles of a dem_mini.random_packing")
     parser.add_argument("--seed", type=int, default=1, help="seed of the random packing (1)")
     parser.add_argument("--start-density", type=float, default=0.5, help="relative density of the random packing (0.5)")
@@ -113,7 +114,8 @@ def _packing_options(parser):
     parser.add_argument("--hold-periods", type=float, default=0.0, help="damped hold after loading [T1] (0)")
     parser.add_argument("--outputs", type=int, default=100, help="history rows (100)")
     parser.add_argument("--penalty", type=float, default=1.0, help="contact stiffness α (1)")
-    parser.add_argument("--time-step-safety", type=float, default=0.85, help="Δt / (L_e/c_d) before the contact factor (0.85)")
+    parser.add_argument("--time-step-safety", type=float, default=0.85,
+                        help="Δt / (L_e/c_d) before the contact factor (0.85)")
     parser.add_argument("--out", required=True, help="run directory")
     _checkpoint_option(parser, argparse.SUPPRESS)
 

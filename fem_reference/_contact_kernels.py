@@ -214,7 +214,7 @@ def _tie_weights(s, face_particle, hit_face, hit_image, hit_weight):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def _bin_range(index, count):
+def _bin_range(count):
     """First and last (inclusive) neighbour offsets of a bin along one axis: −1 … 1, fewer where
     the axis has fewer than three bins (so that no bin is visited twice)."""
     if count >= 3:
@@ -230,7 +230,8 @@ def find_contacts(
     patches, radii, counts, hit_face, hit_image, hit_coordinates, hit_gap, hit_normal, hit_weight, status,
 ):
     """Every slave's penetrations (module docstring) into the ``hit_*`` arrays (n_slaves,
-    :data:`MAX_HITS`, …; ``hit_face`` −1 where unused; ``hit_weight`` the tie weights w). ``patches``, ``radii`` must hold the
+    :data:`MAX_HITS`, …; ``hit_face`` −1 where unused; ``hit_weight`` the tie weights w).
+    ``patches``, ``radii`` must hold the
     current :func:`face_geometry`; ``counts`` are the bins per axis. ``status[OVERFLOW]`` counts
     slaves with more hits than fit, ``status[DEEP]`` slaves behind a face by between d and 2d
     (a penetration the search misses: the time step or the penalty is too small)."""
@@ -246,13 +247,14 @@ def find_contacts(
         b0 = _bin_index(y0, lengths[0], counts[0])
         b1 = _bin_index(y1, lengths[1], counts[1])
         b2 = _bin_index(y2, lengths[2], counts[2])
-        lo0, hi0 = _bin_range(b0, counts[0])
-        lo1, hi1 = _bin_range(b1, counts[1])
-        lo2, hi2 = _bin_range(b2, counts[2])
+        lo0, hi0 = _bin_range(counts[0])
+        lo1, hi1 = _bin_range(counts[1])
+        lo2, hi2 = _bin_range(counts[2])
         for d0 in range(lo0, hi0 + 1):
             for d1 in range(lo1, hi1 + 1):
                 for d2 in range(lo2, hi2 + 1):
-                    cell = (((b0 + d0) % counts[0]) * counts[1] + (b1 + d1) % counts[1]) * counts[2] + (b2 + d2) % counts[2]
+                    row = ((b0 + d0) % counts[0]) * counts[1] + (b1 + d1) % counts[1]
+                    cell = row * counts[2] + (b2 + d2) % counts[2]
                     for member in range(starts[cell], starts[cell + 1]):
                         f = members[member]
                         q = face_particle[f]

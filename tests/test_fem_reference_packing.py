@@ -66,7 +66,8 @@ def _patch(corners):
 
 def twin_contacts(x, faces, face_particle, slaves, slave_particle, stiffness, surface_row, lengths, depth):
     """Numpy twin of find_contacts + contact_forces: every face tried (no bins), the closest point by
-    scipy's root finder on its stationarity conditions (hybr). Returns ({(slave, face, image): (gap, xi, eta, normal, weight)}, rows, energy)."""
+    scipy's root finder on its stationarity conditions (hybr).
+    Returns ({(slave, face, image): (gap, xi, eta, normal, weight)}, rows, energy)."""
     c, e1, e2, e3 = _patch(x[faces])
     radii = np.linalg.norm(x[faces] - c[:, None], axis=2).max(axis=1)
     candidates = {}
@@ -102,7 +103,8 @@ def twin_contacts(x, faces, face_particle, slaves, slave_particle, stiffness, su
             gradient = weight * stiffness[s] * gap * normal
             energy += 0.5 * weight * stiffness[s] * gap**2
             rows[s] += gradient
-            shape = 0.25 * np.array([(1 - xi) * (1 - eta), (1 + xi) * (1 - eta), (1 + xi) * (1 + eta), (1 - xi) * (1 + eta)])
+            shape = 0.25 * np.array([(1 - xi) * (1 - eta), (1 + xi) * (1 - eta),
+                                     (1 + xi) * (1 + eta), (1 - xi) * (1 + eta)])
             for a in range(4):
                 rows[surface_row[faces[f, a]]] -= shape[a] * gradient
     return hits, rows, energy

@@ -158,7 +158,8 @@ def energy_table(n=4, m=3):
             out = sim.run(output_every=200)[-1]  # Δt follows the flattening elements every 200 steps
             work = out.external_work
             print(f"{name:8s}  {periods:7.0f}  {sim.step:5d}  {out.energy_balance_error:7.4f}  "
-                  f"{out.damping_dissipation / work:9.3f}  {out.contact_energy / work:9.4f}  {out.kinetic_energy / work:9.4f}")
+                  f"{out.damping_dissipation / work:9.3f}  {out.contact_energy / work:9.4f}  "
+                  f"{out.kinetic_energy / work:9.4f}")
 
 
 def speed_table(n=6, m=4, steps=100):
