@@ -95,7 +95,7 @@ def _packing_options(parser):
                         help="a dem_mini packing file (positions, radii, lengths)")
     source.add_argument("--n-particles", type=int, help="particles of a dem_mini.random_packing")
     parser.add_argument("--seed", type=int, default=1, help="seed of the random packing (1)")
-    parser.add_argument("--start-density", type=float, default=0.5, help="relative density of the random packing (0.5)")
+    parser.add_argument("--start-density", type=float, default=0.6, help="relative density of the random packing (0.6)")
     parser.add_argument("--polydispersity", type=float, default=0.0, help="radius coefficient of variation (0)")
     parser.add_argument("--to-density", type=float, required=True, help="final relative density")
     parser.add_argument("--path", choices=PATHS, default="hydrostatic", help="strain path (hydrostatic)")
