@@ -37,7 +37,8 @@ def work_arrays(planes=MAX_PLANES):
 
 
 @numba.njit(**INLINE_OPTIONS)
-def _tangent_basis(nx, ny, nz, bases, k):
+def _tangent_basis(nx, ny, nz):
+    """(t1, t2) completing the unit normal n to a right-handed orthonormal basis (t1, t2, n)."""
     if abs(nx) < 0.9:
         hx, hy, hz = 1.0, 0.0, 0.0
     else:
@@ -45,32 +46,7 @@ def _tangent_basis(nx, ny, nz, bases, k):
     ax, ay, az = ny * hz - nz * hy, nz * hx - nx * hz, nx * hy - ny * hx
     length = math.sqrt(ax * ax + ay * ay + az * az)
     ax, ay, az = ax / length, ay / length, az / length
-    bases[k, 0, 0], bases[k, 0, 1], bases[k, 0, 2] = ax, ay, az
-    bases[k, 1, 0], bases[k, 1, 1], bases[k, 1, 2] = ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
-
-
-@numba.njit(**INLINE_OPTIONS)
-def _clip(polygons, counts, k, scratch, a, b, c):
-    """Sutherland–Hodgman clip of polygon k by a u + b v <= c, in place (via ``scratch``)."""
-    m = counts[k]
-    if m == 0:
-        return
-    n = 0
-    for i in range(m):
-        j = i + 1 if i + 1 < m else 0
-        pu, pv = polygons[k, i, 0], polygons[k, i, 1]
-        qu, qv = polygons[k, j, 0], polygons[k, j, 1]
-        fp, fq = a * pu + b * pv - c, a * qu + b * qv - c
-        if fp <= 0.0:
-            scratch[n, 0], scratch[n, 1] = pu, pv
-            n += 1
-        if (fp < 0.0 < fq) or (fq < 0.0 < fp):
-            t = fp / (fp - fq)
-            scratch[n, 0], scratch[n, 1] = pu + (qu - pu) * t, pv + (qv - pv) * t
-            n += 1
-    for i in range(n):
-        polygons[k, i, 0], polygons[k, i, 1] = scratch[i, 0], scratch[i, 1]
-    counts[k] = n
+    return ax, ay, az, ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
 
 
 _MISS_MARGIN = 1.0 + 1e-9
@@ -79,101 +55,103 @@ _MISS_MARGIN = 1.0 + 1e-9
 
 
 @numba.njit(**INLINE_OPTIONS)
-def _extent2(polygons, counts, k):
-    """Largest squared distance of a vertex of polygon k from its foot point (the origin)."""
-    largest = 0.0
-    for i in range(counts[k]):
-        largest = max(largest, polygons[k, i, 0] ** 2 + polygons[k, i, 1] ** 2)
-    return largest
+def _cutting_plane(normals, distances, count, j, half):
+    """Plane j of the ``count`` planes, then the six faces x_axis = +-``half`` of the bounding cube
+    (j = count .. count + 5): (n_x, n_y, n_z, r)."""
+    if j < count:
+        return normals[j, 0], normals[j, 1], normals[j, 2], distances[j]
+    axis, sign = (j - count) // 2, 1.0 - 2.0 * ((j - count) % 2)
+    return sign * (axis == 0), sign * (axis == 1), sign * (axis == 2), half
 
 
-@numba.njit(**INLINE_OPTIONS)
-def _clip_unless_missed(polygons, counts, k, scratch, a, b, c, extent2):
-    """:func:`_clip` unless the line a u + b v = c misses the circle of squared radius ``extent2``
-    about the origin with every vertex inside it (then the clip keeps every vertex as it is);
-    returns the polygon's new squared extent."""
-    if c >= 0.0 and c * c > _MISS_MARGIN * extent2 * (a * a + b * b):
-        return extent2
-    _clip(polygons, counts, k, scratch, a, b, c)
-    return _extent2(polygons, counts, k)
+@numba.njit(**NUMBA_OPTIONS)
+def _clip_facets(normals, distances, count, reach, half, polygons, counts, scratch, bases, inner):
+    """Facets of the planes nearer than ``reach``, each clipped by the others nearer than ``reach``
+    and by the cube |x_axis| <= ``half`` (none if ``half`` is inf): ``polygons``, ``counts``,
+    ``bases``, ``inner`` filled (planes at ``reach`` or beyond: no facet); True if a facet reaches
+    the cube (an open cell).
+
+    A line a u + b v <= c on facet k is skipped when it misses the polygon's bounding circle (the
+    clip could not move a vertex: the result is the same to the bit) or the disk of squared radius
+    reach^2 - r_k^2 (it cuts outside the ball of radius ``reach`` only). One function with every loop inside: no array changes hands in the loops (an
+    inlined helper taking arrays costs atomic reference counts on every call).
+    """
+    big = 4.0 * min(half, reach)
+    limit = half * (1.0 - 1e-12)
+    open_cell = False
+    for k in range(count):
+        counts[k] = 0
+        inner[k] = 0.0
+        r = distances[k]
+        if r >= reach:
+            continue
+        nx, ny, nz = normals[k, 0], normals[k, 1], normals[k, 2]
+        ax, ay, az, bx, by, bz = _tangent_basis(nx, ny, nz)
+        bases[k, 0, 0], bases[k, 0, 1], bases[k, 0, 2] = ax, ay, az
+        bases[k, 1, 0], bases[k, 1, 1], bases[k, 1, 2] = bx, by, bz
+        polygons[k, 0, 0], polygons[k, 0, 1] = -big, -big
+        polygons[k, 1, 0], polygons[k, 1, 1] = big, -big
+        polygons[k, 2, 0], polygons[k, 2, 1] = big, big
+        polygons[k, 3, 0], polygons[k, 3, 1] = -big, big
+        m = 4
+        extent2 = 2.0 * big * big
+        disk2 = reach * reach - r * r
+        fx, fy, fz = r * nx, r * ny, r * nz
+        for j in range(count + 6):
+            mx, my, mz, s = _cutting_plane(normals, distances, count, j, half)
+            if j == k or s >= reach:
+                continue
+            a = mx * ax + my * ay + mz * az
+            b = mx * bx + my * by + mz * bz
+            c = s - (mx * fx + my * fy + mz * fz)
+            length2 = a * a + b * b
+            if c >= 0.0 and (c * c > _MISS_MARGIN * extent2 * length2 or c * c >= disk2 * length2):
+                continue
+            n = 0
+            for i in range(m):  # Sutherland-Hodgman: the part with a u + b v <= c
+                i1 = i + 1 if i + 1 < m else 0
+                pu, pv = polygons[k, i, 0], polygons[k, i, 1]
+                qu, qv = polygons[k, i1, 0], polygons[k, i1, 1]
+                fp, fq = a * pu + b * pv - c, a * qu + b * qv - c
+                if fp <= 0.0:
+                    scratch[n, 0], scratch[n, 1] = pu, pv
+                    n += 1
+                if (fp < 0.0 < fq) or (fq < 0.0 < fp):
+                    t = fp / (fp - fq)
+                    scratch[n, 0], scratch[n, 1] = pu + (qu - pu) * t, pv + (qv - pv) * t
+                    n += 1
+            extent2 = 0.0
+            for i in range(n):
+                polygons[k, i, 0], polygons[k, i, 1] = scratch[i, 0], scratch[i, 1]
+                extent2 = max(extent2, scratch[i, 0] ** 2 + scratch[i, 1] ** 2)
+            m = n
+        counts[k] = m
+        nearest = math.inf if m >= 3 else 0.0  # the inner radius: distance to the nearest edge line
+        for i in range(m):
+            i1 = i + 1 if i + 1 < m else 0
+            pu, pv = polygons[k, i, 0], polygons[k, i, 1]
+            du, dv = polygons[k, i1, 0] - pu, polygons[k, i1, 1] - pv
+            length = math.sqrt(du * du + dv * dv)
+            if length > 0.0:
+                signed = (du * (-pv) - dv * (-pu)) / length  # > 0: the foot point on the inner (left) side
+                nearest = min(nearest, max(signed, 0.0))
+            for axis in range(3):
+                if abs(r * normals[k, axis] + pu * bases[k, 0, axis] + pv * bases[k, 1, axis]) >= limit:
+                    open_cell = True
+        inner[k] = nearest
+    return open_cell
 
 
 @numba.njit(**NUMBA_OPTIONS)
 def build_facets(normals, distances, count, polygons, counts, scratch, bases, inner):
     """Facet polygons of the first ``count`` planes into ``polygons``/``counts`` and their inner
-    radii into ``inner``; True if the cell is open. A clip that cannot move a vertex (its line
-    beyond the polygon's bounding circle) is skipped: the result is the same to the bit."""
+    radii into ``inner``; True if the cell is open (a facet reaches the cube of half-width
+    :data:`BOUND_FACTOR` times the largest distance)."""
     largest = 0.0
     for k in range(count):
         largest = max(largest, distances[k])
-    half = BOUND_FACTOR * largest
-    open_cell = False
-    for k in range(count):
-        nx, ny, nz, r = normals[k, 0], normals[k, 1], normals[k, 2], distances[k]
-        _tangent_basis(nx, ny, nz, bases, k)
-        big = 4.0 * half
-        polygons[k, 0, 0], polygons[k, 0, 1] = -big, -big
-        polygons[k, 1, 0], polygons[k, 1, 1] = big, -big
-        polygons[k, 2, 0], polygons[k, 2, 1] = big, big
-        polygons[k, 3, 0], polygons[k, 3, 1] = -big, big
-        counts[k] = 4
-        extent2 = 2.0 * big * big
-        fx, fy, fz = r * nx, r * ny, r * nz
-        for j in range(count):
-            if j != k:
-                a = normals[j, 0] * bases[k, 0, 0] + normals[j, 1] * bases[k, 0, 1] + normals[j, 2] * bases[k, 0, 2]
-                b = normals[j, 0] * bases[k, 1, 0] + normals[j, 1] * bases[k, 1, 1] + normals[j, 2] * bases[k, 1, 2]
-                extent2 = _clip_unless_missed(polygons, counts, k, scratch, a, b, distances[j] - (
-                    normals[j, 0] * fx + normals[j, 1] * fy + normals[j, 2] * fz), extent2)
-        for axis in range(3):
-            foot = (fx, fy, fz)[axis]
-            for sign in (1.0, -1.0):
-                extent2 = _clip_unless_missed(polygons, counts, k, scratch, sign * bases[k, 0, axis],
-                                              sign * bases[k, 1, axis], half - sign * foot, extent2)
-        limit = half * (1.0 - 1e-12)
-        for i in range(counts[k]):
-            u, v = polygons[k, i, 0], polygons[k, i, 1]
-            for axis in range(3):
-                x = (fx, fy, fz)[axis] + u * bases[k, 0, axis] + v * bases[k, 1, axis]
-                if abs(x) >= limit:
-                    open_cell = True
-        inner[k] = _inner_radius(polygons, counts, k)
-    return open_cell
-
-
-@numba.njit(**INLINE_OPTIONS)
-def _inner_radius(polygons, counts, k):
-    """Distance from the origin (the foot point) to the nearest edge line of the counter-clockwise
-    polygon k, 0 if the origin is not strictly inside it."""
-    m = counts[k]
-    if m < 3:
-        return 0.0
-    nearest = math.inf
-    for i in range(m):
-        j = i + 1 if i + 1 < m else 0
-        pu, pv = polygons[k, i, 0], polygons[k, i, 1]
-        du, dv = polygons[k, j, 0] - pu, polygons[k, j, 1] - pv
-        length = math.sqrt(du * du + dv * dv)
-        if length == 0.0:
-            continue
-        signed = (du * (-pv) - dv * (-pu)) / length  # > 0: the origin is on the inner (left) side
-        if signed <= 0.0:
-            return 0.0
-        nearest = min(nearest, signed)
-    return nearest
-
-
-@numba.njit(**INLINE_OPTIONS)
-def polygon_area(polygons, counts, k):
-    """Area of polygon k (shoelace)."""
-    m = counts[k]
-    if m < 3:
-        return 0.0
-    total = 0.0
-    for i in range(m):
-        j = i + 1 if i + 1 < m else 0
-        total += polygons[k, i, 0] * polygons[k, j, 1] - polygons[k, j, 0] * polygons[k, i, 1]
-    return 0.5 * total
+    return _clip_facets(normals, distances, count, math.inf, BOUND_FACTOR * largest, polygons, counts, scratch, bases,
+                        inner)
 
 
 @numba.njit(**INLINE_OPTIONS)
@@ -223,32 +201,32 @@ def _edge_piece(pu, pv, qu, qv, a, r, big):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def contact_patch(polygons, counts, inner, k, distance, free_radius):
-    """Area and solid angle of facet k ∩ disk of radius sqrt(R^2 - r^2) (twin: ``cell_geometry.contact_patch``)."""
-    m = counts[k]
-    if free_radius <= distance or m < 3:
-        return 0.0, 0.0
-    a = math.sqrt((free_radius - distance) * (free_radius + distance))
-    if a <= inner[k]:  # the whole disk is in the facet
-        return math.pi * a * a, 2.0 * math.pi * (1.0 - distance / free_radius)
-    area, omega = 0.0, 0.0
-    for i in range(m):
-        j = i + 1 if i + 1 < m else 0
-        piece = _edge_piece(polygons[k, i, 0], polygons[k, i, 1], polygons[k, j, 0], polygons[k, j, 1],
-                            a, distance, free_radius)
-        area += piece[0]
-        omega += piece[1]
-    return area, omega
-
-
-@numba.njit(**NUMBA_OPTIONS)
 def clipped_volume(polygons, counts, inner, distances, count, free_radius, areas, omegas):
-    """V(R) and dV/dR of the clipped ball (M-47); fills ``areas`` and ``omegas`` (solid angles)."""
+    """V(R) and dV/dR of the clipped ball (M-47); fills ``areas`` and ``omegas`` (solid angles).
+
+    Per facet k, the area and solid angle of facet k ∩ disk of radius a = sqrt(R^2 - r^2) (twin:
+    ``cell_geometry.contact_patch``): pi a^2 and 2 pi (1 - r/R) when a is within the facet's inner
+    radius, else the sum of :func:`_edge_piece` over its edges. Every loop is in this one function,
+    so that no array changes hands per facet (see :func:`_clip_facets`).
+    """
     contact_volume, covered = 0.0, 0.0
     for k in range(count):
-        areas[k], omegas[k] = contact_patch(polygons, counts, inner, k, distances[k], free_radius)
-        contact_volume += distances[k] * areas[k]
-        covered += omegas[k]
+        distance, m = distances[k], counts[k]
+        area, omega = 0.0, 0.0
+        if free_radius > distance and m >= 3:
+            a = math.sqrt((free_radius - distance) * (free_radius + distance))
+            if a <= inner[k]:  # the whole disk is in the facet
+                area, omega = math.pi * a * a, 2.0 * math.pi * (1.0 - distance / free_radius)
+            else:
+                for i in range(m):
+                    j = i + 1 if i + 1 < m else 0
+                    piece = _edge_piece(polygons[k, i, 0], polygons[k, i, 1], polygons[k, j, 0], polygons[k, j, 1],
+                                        a, distance, free_radius)
+                    area += piece[0]
+                    omega += piece[1]
+        areas[k], omegas[k] = area, omega
+        contact_volume += distance * area
+        covered += omega
     free = 4.0 * math.pi - covered
     return contact_volume / 3.0 + free_radius**3 * free / 3.0, free_radius * free_radius * free
 
@@ -323,43 +301,39 @@ def contact_facets(normals, distances, count, reach, polygons, counts, scratch, 
     half-plane ``a u + b v <= c``) clips the facet only outside the ball and is skipped: at
     D = 0.85 that halves this kernel's cost; the facets inside the ball are the same.
     """
-    disks = full_disks(normals, distances, count, reach)
+    if not full_disks(normals, distances, count, reach):
+        _clip_facets(normals, distances, count, reach, math.inf, polygons, counts, scratch, bases, inner)
+        return False
     big = 4.0 * reach
-    reach2 = reach * reach
     for k in range(count):
         counts[k] = 0
         inner[k] = 0.0
         if distances[k] >= reach:
             continue
-        nx, ny, nz, r = normals[k, 0], normals[k, 1], normals[k, 2], distances[k]
-        _tangent_basis(nx, ny, nz, bases, k)
+        ax, ay, az, bx, by, bz = _tangent_basis(normals[k, 0], normals[k, 1], normals[k, 2])
+        bases[k, 0, 0], bases[k, 0, 1], bases[k, 0, 2] = ax, ay, az
+        bases[k, 1, 0], bases[k, 1, 1], bases[k, 1, 2] = bx, by, bz
         polygons[k, 0, 0], polygons[k, 0, 1] = -big, -big
         polygons[k, 1, 0], polygons[k, 1, 1] = big, -big
         polygons[k, 2, 0], polygons[k, 2, 1] = big, big
         polygons[k, 3, 0], polygons[k, 3, 1] = -big, big
         counts[k] = 4
-        if disks:
-            inner[k] = math.inf
-            continue
-        fx, fy, fz = r * nx, r * ny, r * nz
-        disk2 = reach2 - r * r  # squared radius of the disk the ball cuts from plane k
-        for j in range(count):
-            if j != k and distances[j] < reach:
-                a = normals[j, 0] * bases[k, 0, 0] + normals[j, 1] * bases[k, 0, 1] + normals[j, 2] * bases[k, 0, 2]
-                b = normals[j, 0] * bases[k, 1, 0] + normals[j, 1] * bases[k, 1, 1] + normals[j, 2] * bases[k, 1, 2]
-                c = distances[j] - (normals[j, 0] * fx + normals[j, 1] * fy + normals[j, 2] * fz)
-                if c >= 0.0 and c * c >= disk2 * (a * a + b * b):
-                    continue  # the line misses the disk: the clip acts outside the ball only
-                _clip(polygons, counts, k, scratch, a, b, c)
-        inner[k] = _inner_radius(polygons, counts, k)
-    return disks
+        inner[k] = math.inf
+    return True
 
 
 @numba.njit(**NUMBA_OPTIONS)
 def cell_volume(polygons, counts, distances, count, facet_areas):
-    """(1/3) sum_k r_k |facet_k|, and the facet areas into ``facet_areas``."""
+    """(1/3) sum_k r_k |facet_k|, and the facet areas (shoelace) into ``facet_areas``."""
     total = 0.0
     for k in range(count):
-        facet_areas[k] = polygon_area(polygons, counts, k)
-        total += distances[k] * facet_areas[k]
+        m = counts[k]
+        area = 0.0
+        if m >= 3:
+            for i in range(m):
+                j = i + 1 if i + 1 < m else 0
+                area += polygons[k, i, 0] * polygons[k, j, 1] - polygons[k, j, 0] * polygons[k, i, 1]
+            area *= 0.5
+        facet_areas[k] = area
+        total += distances[k] * area
     return total / 3.0

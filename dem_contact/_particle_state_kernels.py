@@ -168,7 +168,7 @@ def gurson_point(f, ratio):
     low, high = 0.0, top
     x = top
     for _ in range(_ITERATIONS):
-        sinh, cosh = math.sinh(x), math.cosh(x)
+        sinh, cosh = _sinh_cosh(x)
         g = (c * sinh) ** 2 + 2.0 * f * cosh - 1.0 - f * f
         if g > 0.0:
             high = x
@@ -176,13 +176,25 @@ def gurson_point(f, ratio):
             low = x
         slope = 2.0 * c * c * sinh * cosh + 2.0 * f * sinh
         trial = x - g / slope if slope > 0.0 else 0.5 * (low + high)
+        if abs(trial - x) <= 1e-15 * max(x, 1e-300):  # converged (before the bracket test: trial may be x)
+            x = trial
+            break
         if not (low < trial < high):
             trial = 0.5 * (low + high)
-        if abs(trial - x) <= 1e-15 * max(x, 1e-300) or high - low <= 1e-15 * max(top, 1e-300):
+        if high - low <= 1e-15 * max(top, 1e-300):
             x = trial
             break
         x = trial
-    return (2.0 / 3.0) * x, c * math.sinh(x)
+    return (2.0 / 3.0) * x, c * _sinh_cosh(x)[0]
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _sinh_cosh(x):
+    """(sinh x, cosh x) from one expm1, accurate to round-off for every x >= 0: with m = e^x - 1,
+    sinh x = m (m + 2) / (2 (m + 1)) and cosh x = 1 + m^2 / (2 (m + 1))."""
+    m = math.expm1(x)
+    half = 0.5 / (m + 1.0)
+    return m * (m + 2.0) * half, 1.0 + m * m * half
 
 
 @numba.njit(**INLINE_OPTIONS)
