@@ -71,13 +71,15 @@ def _clip_facets(normals, distances, count, reach, half, polygons, counts, scrat
     ``bases``, ``inner`` filled (planes at ``reach`` or beyond: no facet); True if a facet reaches
     the cube (an open cell).
 
-    A line a u + b v <= c on facet k is skipped when it misses the polygon's bounding circle (the
-    clip could not move a vertex: the result is the same to the bit) or the disk of squared radius
-    reach^2 - r_k^2 (it cuts outside the ball of radius ``reach`` only). One function with every loop inside: no array changes hands in the loops (an
+    A line a u + b v <= c on facet k is skipped when it misses the disk of squared radius
+    reach^2 - r_k^2 (it cuts outside the ball of radius ``reach`` only) or, for the cell's facets,
+    the polygon's bounding circle (the clip could not move a vertex: the result is the same to the
+    bit). One function with every loop inside: no array changes hands in the loops (an
     inlined helper taking arrays costs atomic reference counts on every call).
     """
     big = 4.0 * min(half, reach)
     limit = half * (1.0 - 1e-12)
+    cube = 6 if half < math.inf else 0
     open_cell = False
     for k in range(count):
         counts[k] = 0
@@ -97,7 +99,7 @@ def _clip_facets(normals, distances, count, reach, half, polygons, counts, scrat
         extent2 = 2.0 * big * big
         disk2 = reach * reach - r * r
         fx, fy, fz = r * nx, r * ny, r * nz
-        for j in range(count + 6):
+        for j in range(count + cube):
             mx, my, mz, s = _cutting_plane(normals, distances, count, j, half)
             if j == k or s >= reach:
                 continue
@@ -120,10 +122,12 @@ def _clip_facets(normals, distances, count, reach, half, polygons, counts, scrat
                     t = fp / (fp - fq)
                     scratch[n, 0], scratch[n, 1] = pu + (qu - pu) * t, pv + (qv - pv) * t
                     n += 1
-            extent2 = 0.0
             for i in range(n):
                 polygons[k, i, 0], polygons[k, i, 1] = scratch[i, 0], scratch[i, 1]
-                extent2 = max(extent2, scratch[i, 0] ** 2 + scratch[i, 1] ** 2)
+            if cube:  # the cell's facets: track the extent (the ball's are bounded by the disk instead)
+                extent2 = 0.0
+                for i in range(n):
+                    extent2 = max(extent2, scratch[i, 0] ** 2 + scratch[i, 1] ** 2)
             m = n
         counts[k] = m
         nearest = math.inf if m >= 3 else 0.0  # the inner radius: distance to the nearest edge line
@@ -135,7 +139,7 @@ def _clip_facets(normals, distances, count, reach, half, polygons, counts, scrat
             if length > 0.0:
                 signed = (du * (-pv) - dv * (-pu)) / length  # > 0: the foot point on the inner (left) side
                 nearest = min(nearest, max(signed, 0.0))
-            for axis in range(3):
+            for axis in range(cube // 2):  # the open check, with a bounding cube
                 if abs(r * normals[k, axis] + pu * bases[k, 0, axis] + pv * bases[k, 1, axis]) >= limit:
                     open_cell = True
         inner[k] = nearest

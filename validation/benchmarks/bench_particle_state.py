@@ -1,8 +1,8 @@
 """Cost of a dem_mini step under the particle-state law against a Hertz step, and where it goes.
 
 On ``bench_dem_laws``'s packing (8000 polydisperse spheres at D = 0.85, cached in ``--workdir``),
-one numba thread, fixed cell, Cundall damping 0.7, the smaller of the two laws' adaptive time
-steps. Figures are CPU time of the stepping thread (``time.thread_time``) per particle-step, so
+one numba thread, fixed cell, Cundall damping 0.7 and ``bench_dem_laws``' time step (the smallest
+adaptive one of its laws). Figures are CPU time of the stepping thread (``time.thread_time``) per particle-step, so
 that time spent descheduled on a busy machine does not count; each round times both laws once
 (interleaved), and the table gives medians over ``--rounds`` rounds.
 
@@ -141,7 +141,7 @@ def worker(options):
     numba.set_num_threads(1)
     packing = bench_dem_laws.dense_packing(options.n, Path(options.workdir))
     laws = the_laws()
-    dt = min(simulation(packing, law, None).dt for law in laws.values())
+    dt = bench_dem_laws.common_time_step(packing, bench_dem_laws.laws())  # bench_dem_laws' time step
     costs = {name: [] for name in laws}
     for _ in range(options.rounds):
         for name, law in laws.items():
