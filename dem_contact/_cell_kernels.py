@@ -205,34 +205,52 @@ def _edge_piece(pu, pv, qu, qv, a, r, big):
 
 
 @numba.njit(**NUMBA_OPTIONS)
-def clipped_volume(polygons, counts, inner, distances, count, free_radius, areas, omegas):
-    """V(R) and dV/dR of the clipped ball (M-47); fills ``areas`` and ``omegas`` (solid angles).
+def _patches(polygons, counts, inner, distances, count, free_radius, radii, areas, omegas):
+    """Per facet k, the area and solid angle of facet k ∩ the disk of radius a = sqrt(R_k^2 - r_k^2)
+    (twin: ``cell_geometry.contact_patch``), into ``areas`` and ``omegas``, with R_k = ``radii[k]``,
+    or ``free_radius`` for every facet when ``radii`` is empty; returns (sum r_k A_k, sum Omega_k).
 
-    Per facet k, the area and solid angle of facet k ∩ disk of radius a = sqrt(R^2 - r^2) (twin:
-    ``cell_geometry.contact_patch``): pi a^2 and 2 pi (1 - r/R) when a is within the facet's inner
-    radius, else the sum of :func:`_edge_piece` over its edges. Every loop is in this one function,
-    so that no array changes hands per facet (see :func:`_clip_facets`).
+    pi a^2 and 2 pi (1 - r/R) when a is within the facet's inner radius, else the sum of
+    :func:`_edge_piece` over its edges. Every loop is in this one function, so that no array
+    changes hands per facet (see :func:`_clip_facets`). ``radii`` may be ``omegas``: each R_k is
+    read before Omega_k replaces it.
     """
     contact_volume, covered = 0.0, 0.0
     for k in range(count):
+        ball = radii[k] if radii.shape[0] > 0 else free_radius
         distance, m = distances[k], counts[k]
         area, omega = 0.0, 0.0
-        if free_radius > distance and m >= 3:
-            a = math.sqrt((free_radius - distance) * (free_radius + distance))
+        if ball > distance and m >= 3:
+            a = math.sqrt((ball - distance) * (ball + distance))
             if a <= inner[k]:  # the whole disk is in the facet
-                area, omega = math.pi * a * a, 2.0 * math.pi * (1.0 - distance / free_radius)
+                area, omega = math.pi * a * a, 2.0 * math.pi * (1.0 - distance / ball)
             else:
                 for i in range(m):
                     j = i + 1 if i + 1 < m else 0
                     piece = _edge_piece(polygons[k, i, 0], polygons[k, i, 1], polygons[k, j, 0], polygons[k, j, 1],
-                                        a, distance, free_radius)
+                                        a, distance, ball)
                     area += piece[0]
                     omega += piece[1]
         areas[k], omegas[k] = area, omega
         contact_volume += distance * area
         covered += omega
+    return contact_volume, covered
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def clipped_volume(polygons, counts, inner, distances, count, free_radius, areas, omegas):
+    """V(R) and dV/dR of the clipped ball (M-47); fills ``areas`` and ``omegas`` (solid angles)."""
+    contact_volume, covered = _patches(polygons, counts, inner, distances, count, free_radius, inner[:0], areas,
+                                       omegas)
     free = 4.0 * math.pi - covered
     return contact_volume / 3.0 + free_radius**3 * free / 3.0, free_radius * free_radius * free
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def patch_areas(polygons, counts, inner, distances, count, radii, areas, omegas):
+    """The contact areas [m^2] of each facet k for a ball of its own radius ``radii[k]`` [m] (the
+    free-flow radii of M-56) into ``areas`` (``omegas``: their solid angles; it may hold ``radii``)."""
+    _patches(polygons, counts, inner, distances, count, 0.0, radii, areas, omegas)
 
 
 @numba.njit(**NUMBA_OPTIONS)

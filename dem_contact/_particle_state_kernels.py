@@ -352,15 +352,14 @@ def state_forces(params, table, normals, distances, count, radius, req, guess, c
     coverage = reference_coverage(table, porosity)
     fabric = free_direction(params, normals, areas, count, req)
     freedom = fabric[0] if free < math.inf else 0.0
+    if freedom > 0.0:  # (M-56): each contact's area from its own free-flow radius (in omegas)
+        for j in range(count):
+            omegas[j] = free_flow_radius(normals, j, free, req, fabric) if areas[j] > 0.0 else 0.0
+        cell.patch_areas(polygons, counts, inner, distances, count, omegas, areas, omegas)
     for j in range(count):
         forces[j] = 0.0
         if areas[j] <= 0.0:
             continue
-        if freedom > 0.0:
-            areas[j] = cell.contact_patch(polygons, counts, inner, j, distances[j],
-                                          free_flow_radius(normals, j, free, req, fabric))[0]
-            if areas[j] <= 0.0:
-                continue
         normal_stress = _facet_stress(normals, j, strain, mean, scale) if mean > 0.0 else 0.0
         pressure = contact_pressure(params, table, areas[j], distances[j], req, free, normal_stress, freedom)
         force = pressure * areas[j]
