@@ -38,11 +38,15 @@ from .packing_run import PATHS, PackingScene
 PROG = "python -m fem_reference"
 
 
-def _scene_options(parser, axis_walls=True):
+def _material_options(parser):
     parser.add_argument("--E", type=float, default=10e9, help="Young's modulus [Pa] (10e9)")
     parser.add_argument("--nu", type=float, required=True, help="Poisson's ratio")
     parser.add_argument("--yield-stress", type=float, default=None, help="σy [Pa] (omit: elastic)")
     parser.add_argument("--volumetric", default="quadratic", help="U(J): quadratic, simo_hughes, logarithmic")
+
+
+def _scene_options(parser, axis_walls=True):
+    _material_options(parser)
     parser.add_argument("--radius", type=float, default=0.5e-3, help="R_p0 [m] (0.5e-3)")
     parser.add_argument("--n", type=int, default=24, help="inner-cube elements per edge (24)")
     parser.add_argument("--m", type=int, default=None, help="radial shell elements (round(2n/3))")
@@ -99,10 +103,7 @@ def _packing_options(parser):
     parser.add_argument("--polydispersity", type=float, default=0.0, help="radius coefficient of variation (0)")
     parser.add_argument("--to-density", type=float, required=True, help="final relative density")
     parser.add_argument("--path", choices=PATHS, default="hydrostatic", help="strain path (hydrostatic)")
-    parser.add_argument("--E", type=float, default=10e9, help="Young's modulus [Pa] (10e9)")
-    parser.add_argument("--nu", type=float, required=True, help="Poisson's ratio")
-    parser.add_argument("--yield-stress", type=float, default=None, help="σy [Pa] (omit: elastic)")
-    parser.add_argument("--volumetric", default="quadratic", help="U(J): quadratic, simo_hughes, logarithmic")
+    _material_options(parser)
     parser.add_argument("--radius", type=float, default=0.5e-3, help="mean radius of a random packing [m] (0.5e-3)")
     parser.add_argument("--n", type=int, default=6, help="inner-cube elements per octant edge (6)")
     parser.add_argument("--m", type=int, default=None, help="radial shell elements (round(2n/3))")

@@ -24,7 +24,7 @@ import math
 import numba
 import numpy as np
 
-from densecontact import DivergenceError, checks, io
+from densecontact import DivergenceError, checks
 
 from . import _contact_kernels as contacts
 from . import _geometry_kernels as geometry
@@ -32,10 +32,10 @@ from . import _solver_kernels as solver_kernels
 from ._element_kernels import element_pass
 from .element import Solid
 from .mesh import HexMesh, sphere_mesh
+from .solver import ExplicitIntegration
 from .walls import WallSchedule, WallSet, body_damping, wall_distances
 
 _ENERGY_GROWTH_LIMIT = 1.5
-_PARALLEL_MIN_ELEMENTS = 2000
 DEPTH_FRACTION = 0.5
 """Search depth d over the shortest edge of the surface faces (reference)."""
 
@@ -204,7 +204,7 @@ class PackingOutput:
         return self.hourglass_energy / internal if internal > 0.0 else 0.0
 
 
-class PackingSimulation:
+class PackingSimulation(ExplicitIntegration):
     """A :class:`Packing`, its material and the cell's length schedule, integrated explicitly.
 
     Parameters
@@ -301,12 +301,13 @@ class PackingSimulation:
                              f"centres and lengths with gaps ≥ 0")
 
     @property
-    def time(self):
-        return float(self.clock[0])
+    def mesh(self):
+        """The assembled mesh of every particle."""
+        return self.packing.mesh
 
     @property
-    def time_step(self):
-        return float(self.clock[1])
+    def _step_factor(self):
+        return time_step_factor(self.penalty)
 
     @property
     def lengths(self):
@@ -314,27 +315,6 @@ class PackingSimulation:
         out = np.empty(3)
         wall_distances(self.time, *self._cell_arrays[:4], out)
         return out
-
-    def stable_time_step(self):
-        """safety · time_step_factor(α) · min_e(V_e/A_max,e)/c_d at the current geometry [s]."""
-        return self._time_step(self._inspect()[1])
-
-    def planned_time_step(self):
-        if self._length is None:
-            self._length = self._inspect()[1]
-        return self._time_step(self._length)
-
-    def _time_step(self, length):
-        if not length > 0.0:
-            raise DivergenceError("an element has lost its volume", self.step, self.time)
-        return (self.time_step_safety * time_step_factor(self.penalty) * length
-                / self.material.dilatational_wave_speed)
-
-    def _inspect(self):
-        quality = np.empty(self.packing.mesh.n_elements)
-        length = geometry.inspect_elements(self.packing.mesh.points, self.displacement, self.packing.mesh.cells,
-                                           quality)
-        return quality, length
 
     def _update_centres(self):
         contacts.particle_centres(self.packing.mesh.points, self.displacement, self.masses,
@@ -371,13 +351,7 @@ class PackingSimulation:
             energies growing beyond the work put in.
         """
         n_steps = checks.integer("n_steps", n_steps, low=1)
-        dt = self.planned_time_step()
-        self.clock[1] = dt
-        if self.step == 0:
-            self.clock[2] = dt
-        threads = numba.get_num_threads()
-        if self.packing.mesh.n_elements < _PARALLEL_MIN_ELEMENTS:
-            numba.set_num_threads(1)
+        dt, threads = self._start_chunk()
         try:
             for i in range(n_steps):
                 self._one_step(i == n_steps - 1)
@@ -454,28 +428,11 @@ class PackingSimulation:
 
     def load_state(self, state):
         """Continue from a :meth:`state` of a simulation of the same packing, material and cell."""
-        missing = [name for name in self.state() if name not in state]
-        if missing:
-            raise ValueError(f"state must hold every entry of PackingSimulation.state(); missing {missing}")
-        for name, target in (
+        self._restore(state, (
             ("displacement", self.displacement), ("velocity", self.velocity), ("centres", self.centres),
             ("plastic_metric", self.solid.state.plastic_metric),
             ("plastic_strain", self.solid.state.plastic_strain), ("clock", self.clock), ("work", self.work),
-        ):
-            value = np.asarray(state[name])
-            if value.shape != target.shape:
-                raise ValueError(f"state[{name!r}] must have shape {target.shape}, got {value.shape}")
-            target[:] = value
-        self.step = int(state["step"])
-        self._length = None
-
-    def save(self, path):
-        """Write :meth:`state` to the ``.npz`` file ``path`` atomically."""
-        return io.atomic_savez(path, **self.state())
-
-    def load(self, path):
-        """Continue from a file written by :meth:`save`."""
-        self.load_state(io.load_npz(path))
+        ))
 
     def nodal_forces(self, displacement, lengths=None):
         """f_int + ∂E_c/∂x [N] (n_nodes, 3) at ``displacement`` and cell ``lengths`` (default: the

@@ -29,6 +29,7 @@ from densecontact import checks, io
 from .material import Material
 from .packing import Packing, PackingSimulation
 from .quality import LIMITS, QualityWarning
+from .scenes import record_outcome
 from .walls import WallSchedule
 
 PATHS = ("hydrostatic", "closed_die")
@@ -254,12 +255,8 @@ class _Run:
             status = f"failed: {error}"
             raise
         finally:
-            self.history.save()
-            io.atomic_write_json(self.directory / "outcome.json", {
-                "status": status, "steps": sim.step, "rows": len(self.history),
-                "wall_time_seconds": self.elapsed + wall_clock.perf_counter() - started,
-                "warnings": flagged,
-            })
+            record_outcome(self.directory, self.history, status, sim.step,
+                           self.elapsed + wall_clock.perf_counter() - started, flagged)
         for message in flagged:
             warnings.warn(f"{self.directory}: {message}", QualityWarning, stacklevel=3)
         return self.history.as_arrays()

@@ -440,6 +440,16 @@ def lattice(material, mesh, kind="bcc", to=None, density=None, **options):
 
 
 
+
+def record_outcome(directory, history, status, steps, wall_time, flagged):
+    """Save ``history`` and write the run's ``outcome.json`` (status, steps, rows, wall time [s],
+    quality warnings) atomically: what a finished, failed or interrupted run leaves."""
+    history.save()
+    io.atomic_write_json(directory / "outcome.json", {
+        "status": status, "steps": steps, "rows": len(history), "wall_time_seconds": wall_time,
+        "warnings": flagged,
+    })
+
 class _Run:
     """The loop of :meth:`Scene.run`: outputs, history rows, frames and checkpoints."""
 
@@ -531,12 +541,8 @@ class _Run:
         finally:
             interrupt.restore()
             bar.close()
-            self.history.save()
-            io.atomic_write_json(self.directory / "outcome.json", {
-                "status": status, "steps": sim.step, "rows": len(self.history),
-                "wall_time_seconds": self.elapsed + wall_clock.perf_counter() - started,
-                "warnings": flagged,
-            })
+            record_outcome(self.directory, self.history, status, sim.step,
+                           self.elapsed + wall_clock.perf_counter() - started, flagged)
         for message in flagged:
             warnings.warn(f"{self.directory}: {message}", QualityWarning, stacklevel=3)
         return self.history.as_arrays()

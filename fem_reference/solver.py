@@ -120,7 +120,83 @@ class RunResult:
         return self.outputs[-1]
 
 
-class Simulation:
+class ExplicitIntegration:
+    """What the octant and the packing simulations share: the clock, the stable step from one pass
+    over the elements, and checkpoints of ``state()``.
+
+    A subclass holds ``mesh``, ``displacement``, ``clock`` = [t, Δt, previous Δt], ``material``,
+    ``time_step_safety``, ``step`` and ``_length`` (the last inspection's min V/A_max, ``None``
+    when stale), and may scale the step by ``_step_factor`` (1: no contact penalty).
+    """
+
+    _step_factor = 1.0
+
+    @property
+    def time(self):
+        return float(self.clock[0])
+
+    @property
+    def time_step(self):
+        """The step size in use [s] (0 before the first step)."""
+        return float(self.clock[1])
+
+    def stable_time_step(self):
+        """safety · factor · min_e(V_e / A_max,e) / c_d in the current configuration [s]."""
+        return self._time_step(self._inspect()[1])
+
+    def planned_time_step(self):
+        """The step size the next ``advance`` will use [s] (from the last inspection)."""
+        if self._length is None:
+            self._length = self._inspect()[1]
+        return self._time_step(self._length)
+
+    def _time_step(self, length):
+        if not length > 0.0:
+            raise DivergenceError("an element has lost its volume", self.step, self.time)
+        return self.time_step_safety * self._step_factor * length / self.material.dilatational_wave_speed
+
+    def _inspect(self):
+        """(scaled Jacobians, min V/A_max) of the elements at the current displacement, one pass."""
+        quality = np.empty(self.mesh.n_elements)
+        length = geometry.inspect_elements(self.mesh.points, self.displacement, self.mesh.cells, quality)
+        return quality, length
+
+    def _start_chunk(self):
+        """Fix the chunk's step (the planned one) in the clock and take one thread for a mesh below
+        ``_PARALLEL_MIN_ELEMENTS`` elements; returns (Δt [s], the thread count to restore)."""
+        dt = self.planned_time_step()
+        self.clock[1] = dt
+        if self.step == 0:
+            self.clock[2] = dt
+        threads = numba.get_num_threads()
+        if self.mesh.n_elements < _PARALLEL_MIN_ELEMENTS:
+            numba.set_num_threads(1)
+        return dt, threads
+
+    def _restore(self, state, targets):
+        """Copy a saved ``state``: every entry of ``state()`` must be in it, each ``(name, array)``
+        of ``targets`` gets ``state[name]`` (same shape), then the step."""
+        missing = [name for name in self.state() if name not in state]
+        if missing:
+            raise ValueError(f"state must hold every entry of {type(self).__name__}.state(); missing {missing}")
+        for name, target in targets:
+            value = np.asarray(state[name])
+            if value.shape != target.shape:
+                raise ValueError(f"state[{name!r}] must have shape {target.shape}, got {value.shape}")
+            target[:] = value
+        self.step = int(state["step"])
+        self._length = None
+
+    def save(self, path):
+        """Write ``state()`` to the ``.npz`` file ``path`` atomically."""
+        return io.atomic_savez(path, **self.state())
+
+    def load(self, path):
+        """Continue from a file written by :meth:`save`."""
+        self.load_state(io.load_npz(path))
+
+
+class Simulation(ExplicitIntegration):
     """A particle mesh, its material and the wall schedule, integrated explicitly.
 
     Parameters
@@ -214,36 +290,6 @@ class Simulation:
             *walls.kernel_arrays(),
         )
 
-    @property
-    def time(self):
-        return float(self.clock[0])
-
-    @property
-    def time_step(self):
-        """The step size in use [s] (0 before the first step)."""
-        return float(self.clock[1])
-
-    def stable_time_step(self):
-        """safety · min_e(V_e / A_max,e) / c_d in the current configuration [s]."""
-        return self._time_step(self._inspect()[1])
-
-    def planned_time_step(self):
-        """The step size the next :meth:`advance` will use [s] (from the last inspection)."""
-        if self._length is None:
-            self._length = self._inspect()[1]
-        return self._time_step(self._length)
-
-    def _time_step(self, length):
-        if not length > 0.0:
-            raise DivergenceError("an element has lost its volume", self.step, self.time)
-        return self.time_step_safety * length / self.material.dilatational_wave_speed
-
-    def _inspect(self):
-        """(scaled Jacobians, min V/A_max) of the elements at the current displacement, one pass."""
-        quality = np.empty(self.mesh.n_elements)
-        length = geometry.inspect_elements(self.mesh.points, self.displacement, self.mesh.cells, quality)
-        return quality, length
-
     def advance(self, n_steps):
         """Run ``n_steps`` steps (at least 1) and return the :class:`Output` of the last force evaluation.
 
@@ -254,13 +300,7 @@ class Simulation:
             the chunk), a non-finite value, or energies growing beyond the work put in.
         """
         n_steps = checks.integer("n_steps", n_steps, low=1)
-        dt = self.planned_time_step()
-        self.clock[1] = dt
-        if self.step == 0:
-            self.clock[2] = dt
-        threads = numba.get_num_threads()
-        if self.mesh.n_elements < _PARALLEL_MIN_ELEMENTS:
-            numba.set_num_threads(1)
+        dt, threads = self._start_chunk()
         try:
             status, done = self._advance_kernels(n_steps)
         finally:
@@ -340,29 +380,12 @@ class Simulation:
 
     def load_state(self, state):
         """Continue from a :meth:`state` of a simulation of the same mesh, material and walls."""
-        missing = [name for name in self.state() if name not in state]
-        if missing:
-            raise ValueError(f"state must hold every entry of Simulation.state(); missing {missing}")
-        for name, target in (
+        self._restore(state, (
             ("displacement", self.displacement), ("velocity", self.velocity),
             ("contact", self.contact), ("plastic_metric", self.solid.state.plastic_metric),
             ("plastic_strain", self.solid.state.plastic_strain), ("clock", self.clock),
             ("work", self.work),
-        ):
-            value = np.asarray(state[name])
-            if value.shape != target.shape:
-                raise ValueError(f"state[{name!r}] must have shape {target.shape}, got {value.shape}")
-            target[:] = value
-        self.step = int(state["step"])
-        self._length = None
-
-    def save(self, path):
-        """Write :meth:`state` to the ``.npz`` file ``path`` atomically."""
-        return io.atomic_savez(path, **self.state())
-
-    def load(self, path):
-        """Continue from a file written by :meth:`save`."""
-        self.load_state(io.load_npz(path))
+        ))
 
     def _output(self, dt):
         """The Output of the last force evaluation (one step before the current displacement)."""
