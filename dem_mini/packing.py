@@ -72,6 +72,25 @@ class Packing:
         positions = (self.positions[None, :, :] + (shifts * self.lengths)[:, None, :]).reshape(-1, 3)
         return Packing(positions, np.tile(self.radii, shifts.shape[0]), self.lengths * counts)
 
+    def separated(self):
+        """The packing expanded affinely (centres and cell by one factor c >= 1, radii kept) until no
+        two spheres overlap, c = max(1, max_pairs (R_i + R_j) / d_ij): a jammed DEM packing as the
+        start of a multi-particle FEM, whose contacts must begin with gaps >= 0. The relative
+        density falls by c^3 (a jammed Hertz packing at low pressure: well below 1 %)."""
+        lengths = self.lengths
+        diameter = 2.0 * float(np.mean(self.radii))
+        skin = fitted_skin(lengths, 2.0 * float(np.max(self.radii)), 0.1 * diameter, diameter)
+        s = self.fractional()
+        start, neighbours = neighbour_list(s, self.radii, lengths, skin)
+        rows = np.repeat(np.arange(self.n), np.diff(start))
+        branch = (s[neighbours] - s[rows] + 0.5) % 1.0 - 0.5
+        distance = np.linalg.norm(branch * lengths, axis=1)
+        factor = max(1.0, float(np.max((self.radii[rows] + self.radii[neighbours]) / distance, initial=1.0)))
+        if factor == 1.0:
+            return Packing(self.positions, self.radii, lengths)
+        factor *= 1.0 + 1e-12  # the closed contacts touch, not overlap by a rounding
+        return Packing(self.positions * factor, self.radii, lengths * factor)
+
     def fractional(self):
         """Fractional coordinates ``positions / lengths`` in [0, 1) (float64, C order)."""
         s = np.ascontiguousarray(self.positions / self.lengths)

@@ -127,7 +127,11 @@ def _build_packing(args):
     material = Material(E=args.E, nu=args.nu, yield_stress=args.yield_stress, volumetric=args.volumetric)
     m = args.m if args.m is not None else max(1, round(2 * args.n / 3))
     if args.source is not None:
-        dem = DemPacking.load(args.source)
+        loaded = DemPacking.load(args.source)
+        dem = loaded.separated()  # a jammed DEM packing overlaps a little; the FEM starts at contact
+        if dem.relative_density < loaded.relative_density:
+            print(f"fem_reference packing: {args.source} expanded to close its overlaps, D "
+                  f"{loaded.relative_density:.5f} → {dem.relative_density:.5f}", file=sys.stderr)
     else:
         dem = random_packing(args.n_particles, args.radius, args.start_density, seed=args.seed,
                              polydispersity=args.polydispersity)

@@ -97,3 +97,17 @@ def test_a_cell_of_two_diameters_gets_a_thinner_skin_not_a_refusal():
     tight = Packing(packing.positions * 0.8, packing.radii, packing.lengths * 0.8)  # L < 2 diameters
     with pytest.raises(ValueError, match="cell length"):
         Simulation(tight, HertzLaw(E=1e9, nu=0.3, radius=RADIUS))
+
+
+@pytest.mark.parametrize("n", [16, 60])
+def test_separated_expands_an_overlapping_packing_until_its_closest_pair_just_touches(n):
+    loose = random_packing(n, RADIUS, 0.55, seed=4, polydispersity=0.1)
+    assert loose.separated().relative_density == loose.relative_density  # no overlap: unchanged
+    scale = (0.55 / 0.6) ** (1.0 / 3.0)
+    squeezed = Packing(loose.positions * scale, loose.radii, loose.lengths * scale)
+    assert smallest_gap_ratio(squeezed) < -0.01
+    apart = squeezed.separated()
+    assert smallest_gap_ratio(apart) == pytest.approx(0.0, abs=1e-9)  # the closest pair touches
+    factor = apart.lengths[0] / squeezed.lengths[0]
+    np.testing.assert_allclose(apart.lengths, squeezed.lengths * factor, rtol=1e-14)
+    assert apart.relative_density == pytest.approx(squeezed.relative_density / factor**3, rel=1e-12)
