@@ -92,7 +92,7 @@ MACHINE_PATH = re.compile(
     r"|\bflock\b"  # a lock file of one machine's benchmark queue
     r"|\b[A-Z]:\\[\w\\]")  # a Windows drive
 """What only exists on one machine. Home-relative caches (``~/.cache``, ``$XDG_CACHE_HOME``), the
-OS temporary directory asked for at run time (``tempfile``) and ``#!/usr/bin/env`` are portable."""
+OS temporary directory asked for at run time (``tempfile``) and an ``env`` shebang are portable."""
 
 
 def tracked_text_files():
@@ -113,8 +113,8 @@ def tracked_text_files():
 def test_the_machine_path_pattern_catches_what_it_should():
     caught = ["--out /" + "work/runs/fem480/a", "default=\"/" + "tmp/fem_bench\"", "/" + "home/user/x",
               "/" + "opt/venv/bin/python", "fl" + "ock x.lock python", "C:\\" + "Users"]
-    portable = ["#!/usr/bin/env bash", "~/.cache/densecontact", "$HOME/.cache", ".venv/bin/python -m pytest",
-                "runs/fem480/a", "https://example.org/home/page", "tempfile.gettempdir()"]
+    portable = ["#!/" + "usr/bin/env bash", "~/.cache/densecontact", "$HOME/.cache", ".venv/bin/python -m pytest",
+                "runs/fem480/a", "https://example.org/" + "home/page", "tempfile.gettempdir()"]
     assert all(MACHINE_PATH.search(text) for text in caught)
     assert not any(MACHINE_PATH.search(text) for text in portable)
 
@@ -127,12 +127,6 @@ def test_no_tracked_file_names_a_machine_path():
 
 
 def test_no_merge_conflict_markers_are_committed():
-    root = Path(__file__).resolve().parents[1]
-    marked = []
-    for path in root.rglob("*"):
-        if path.suffix not in {".py", ".md", ".toml", ".txt", ".cpp", ".h", ".json"} or ".venv" in path.parts:
-            continue
-        for number, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
-            if line.startswith(("<<<<<<< ", ">>>>>>> ")):
-                marked.append(f"{path.relative_to(root)}:{number}")
+    marked = [f"{name}:{number}" for name, text in tracked_text_files()
+              for number, line in enumerate(text.splitlines(), start=1) if line.startswith(("<<<<<<< ", ">>>>>>> "))]
     assert not marked, marked
