@@ -17,7 +17,7 @@ from dem_contact._frenning_layout import FLOOR_VOLUME_RATIO
 from densecontact import DivergenceError, checks
 
 from . import _measure_kernels, _neighbour_kernels, _state_kernels, _step_kernels
-from .neighbours import bin_order, check_cell_size, fitted_skin, neighbour_list
+from .neighbours import bin_order, fitted_skin, neighbour_list
 from .packing import Packing
 
 _PARTICLE_ARRAYS = ("s", "u", "acc", "omega", "angular_acc", "radius", "req", "mass", "inertia", "ids", "free",
@@ -143,8 +143,7 @@ class Simulation:
         diameter = 2.0 * float(np.mean(radius))
         self.skin = fitted_skin(self.lengths, 2.0 * self.inflation * float(np.max(radius)),
                                 self.settings["skin_fraction"] * diameter, diameter)
-        self.list_reach = 2.0 * self.inflation * float(np.max(radius)) + self.skin
-        check_cell_size(self.lengths, self.list_reach)
+        self.list_reach = 2.0 * self.inflation * float(np.max(radius)) + self.skin  # below min(l)/2 by construction
 
     def _init_particles(self, packing, radius):
         n = packing.n

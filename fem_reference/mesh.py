@@ -152,8 +152,9 @@ class HexMesh:
         return self.points + checks.finite_array("displacement", displacement, shape=self.points.shape)
 
 
-class OctantMesh(HexMesh):
-    """Mesh of the octant x, y, z ≥ 0 of a sphere of radius ``radius`` (see :func:`octant_mesh`)."""
+class BallMesh(HexMesh):
+    """A mesh of a sphere of radius ``radius``, or of a part of it, at mesh levels n, m (what the
+    octant and the full sphere share); subclasses give ``exact_volume``."""
 
     def __init__(self, points, cells, radius, n, m):
         super().__init__(points, cells)
@@ -161,20 +162,27 @@ class OctantMesh(HexMesh):
         self.n = int(n)
         self.m = int(m)
 
+    def volume_error(self):
+        """Relative error of the discrete volume against ``exact_volume`` (negative: the mesh is smaller)."""
+        return self.volume() / self.exact_volume - 1.0
+
+    def _repr_extra(self):
+        return ""
+
+    def __repr__(self):
+        return (
+            f"{type(self).__name__}(radius={self.radius:g}, n={self.n}, m={self.m}: "
+            f"{self.n_elements} elements, {self.n_nodes} nodes{self._repr_extra()})"
+        )
+
+
+class OctantMesh(BallMesh):
+    """Mesh of the octant x, y, z ≥ 0 of a sphere of radius ``radius`` (see :func:`octant_mesh`)."""
+
     @property
     def exact_volume(self):
         """Volume of the ideal sphere octant, πR³/6 [m³]."""
         return math.pi * self.radius**3 / 6.0
-
-    def volume_error(self):
-        """Relative error of the discrete volume against πR³/6 (negative: the mesh is smaller)."""
-        return self.volume() / self.exact_volume - 1.0
-
-    def __repr__(self):
-        return (
-            f"OctantMesh(radius={self.radius:g}, n={self.n}, m={self.m}: "
-            f"{self.n_elements} elements, {self.n_nodes} nodes)"
-        )
 
 
 def octant_mesh(radius=0.5e-3, n=12, m=8, inner_fraction=0.45, bulge=0.6):
@@ -286,7 +294,7 @@ def boundary_faces(cells):
     return np.ascontiguousarray(faces[np.sort(first[counts == 1])])
 
 
-class SphereMesh(HexMesh):
+class SphereMesh(BallMesh):
     """Mesh of a full sphere of ``radius`` centred at the origin (see :func:`sphere_mesh`).
 
     Attributes
@@ -298,10 +306,7 @@ class SphereMesh(HexMesh):
     """
 
     def __init__(self, points, cells, radius, n, m):
-        super().__init__(points, cells)
-        self.radius = float(radius)
-        self.n = int(n)
-        self.m = int(m)
+        super().__init__(points, cells, radius, n, m)
         self.faces = boundary_faces(self.cells)
         self.surface_nodes = np.unique(self.faces)
 
@@ -310,15 +315,8 @@ class SphereMesh(HexMesh):
         """Volume of the ideal sphere, 4πR³/3 [m³]."""
         return 4.0 * math.pi * self.radius**3 / 3.0
 
-    def volume_error(self):
-        """Relative error of the discrete volume against 4πR³/3 (negative: the mesh is smaller)."""
-        return self.volume() / self.exact_volume - 1.0
-
-    def __repr__(self):
-        return (
-            f"SphereMesh(radius={self.radius:g}, n={self.n}, m={self.m}: "
-            f"{self.n_elements} elements, {self.n_nodes} nodes, {len(self.faces)} surface faces)"
-        )
+    def _repr_extra(self):
+        return f", {len(self.faces)} surface faces"
 
 
 def sphere_mesh(radius=0.5e-3, n=12, m=8, inner_fraction=0.45, bulge=0.6):

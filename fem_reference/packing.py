@@ -298,7 +298,7 @@ class PackingSimulation(ExplicitIntegration):
         overlap = -self.hit_gap[self.hit_face >= 0].min(initial=0.0)
         if overlap > 1e-9 * packing.radii.min():
             raise ValueError(f"the particles overlap by up to {overlap:.3g} m in the initial packing; give "
-                             f"centres and lengths with gaps ≥ 0")
+                             f"centres and lengths with gaps ≥ 0 (dem_mini.Packing.separated() expands a packing until they are)")
 
     @property
     def mesh(self):
