@@ -35,11 +35,9 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from dem_contact import HertzLaw, ParticleStateLaw
 from dem_contact import _cell_kernels as cell
 from dem_contact import _particle_state_kernels as kernels
 from dem_contact import engine
-from dem_mini import Simulation
 from dem_mini import _state_kernels
 
 from . import bench_dem_laws
@@ -50,20 +48,14 @@ STAGES = ("planes, carried cell volume", "+ contact facets", "+ one clipped volu
 
 
 def the_laws():
-    material = bench_dem_laws.MATERIAL
-    return {"Hertz": HertzLaw(E=material["E"], nu=material["nu"], radius=material["radius"]),
-            "particle state": ParticleStateLaw(**material)}
-
-
-def simulation(packing, law, dt):
-    return Simulation(packing, law, particle_density=bench_dem_laws.PARTICLE_DENSITY,
-                      local_damping=bench_dem_laws.DAMPING, dt=dt)
+    """Hertz and the particle-state law of ``bench_dem_laws``."""
+    every = bench_dem_laws.laws()
+    return {name: every[name] for name in ("Hertz", "particle state")}
 
 
 def step_cost(packing, law, dt, steps):
     """CPU microseconds per particle-step of ``steps`` steps after 20 warm-up steps, 1 thread."""
-    sim = simulation(packing, law, dt)
-    sim.advance(20)
+    sim = bench_dem_laws.warmed(packing, law, 1, dt)
     start = time.thread_time()
     sim.advance(steps)
     return (time.thread_time() - start) / steps / packing.n * 1e6
@@ -108,8 +100,8 @@ def _stage(stage, params, table, s, radius, req, free, cell_volume, cell_open, l
 def phases(packing, law, dt, rounds):
     """CPU microseconds per particle of each stage of :data:`STAGES`, and of the cell rebuild and the
     slope refresh per refresh (medians over ``rounds``)."""
-    sim = simulation(packing, law, dt)
-    sim.advance(30)
+    sim = bench_dem_laws.warmed(packing, law, 1, dt)
+    sim.advance(10)
     fixed = (law.params, law.table, sim.s, sim.radius, sim.req, sim.free, sim.cell_volume, sim.cell_open,
              sim.lengths, sim.adj_start, sim.adj_other, sim.facet_slot, sim.reference_slot, sim.max_planes)
 
