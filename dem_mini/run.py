@@ -3,7 +3,9 @@
 A run directory holds ``history.csv``/``history.npz`` (columns below, SI units, one row every
 ``history_interval`` steps and at the end of every stage), ``checkpoint.npz`` (written atomically
 every ``checkpoint_every`` rows, at the end of every stage, and on Ctrl-C or SIGTERM, which then
-raise :class:`densecontact.RunInterrupted`), ``final_packing.npz``, ``run.json``, and with
+raise :class:`densecontact.RunInterrupted`), ``final_packing.npz``, ``run.json``,
+``stage<k>_contacts.npz`` at the end of stage k = 1, 2, ... (the force-carrying contacts of
+:meth:`Simulation.contact_forces`: ``first``, ``second``, ``force``, ``relative_density``), and with
 ``frames > 0`` a ``frames/*.vtu`` file every ``frames`` rows plus ``frames.pvd``.
 
 Run directories are checked, so that a run never continues or overwrites the wrong thing:
@@ -343,6 +345,9 @@ class _Runner:
     def _end_stage(self):
         if self.sim.step != self.book["recorded_step"]:  # the stage's last state
             self._record()
+        first, second, force = self.sim.contact_forces()
+        atomic_savez(self.out / f"stage{self.book['stage'] + 1}_contacts.npz", first=first, second=second,
+                     force=force, relative_density=np.array(self.sim.relative_density))
         self.book["stage"] += 1
         self.book["stage_step"] = 0
         self.book["stage_time"] = 0.0
@@ -422,7 +427,7 @@ def _clear_run(out):
     """Delete the files of the run in ``out`` (``overwrite=True``), nothing else."""
     for name in _RUN_FILES:
         (out / name).unlink(missing_ok=True)
-    for frame in (out / "frames").glob("frame_*.vtu"):
+    for frame in [*(out / "frames").glob("frame_*.vtu"), *out.glob("stage*_contacts.npz")]:
         frame.unlink()
 
 

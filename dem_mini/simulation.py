@@ -456,6 +456,14 @@ class Simulation:
         values = checks.finite_array("velocities", velocities, shape=(self.n, 3))
         self.u[:] = values[self.ids]
 
+    def contact_forces(self):
+        """The force-carrying contacts of the last force pass: ``(first, second, force)``, the two
+        particles (input order, first < second) and the normal force [N] of each."""
+        rows = np.repeat(np.arange(self.n), np.diff(self.start))
+        carrying = self.contact_force > 0.0
+        pair = np.sort(np.stack([self.ids[rows[carrying]], self.ids[self.neighbours[carrying]]]), axis=0)
+        return pair[0], pair[1], self.contact_force[carrying].copy()
+
     def packing(self):
         """The current configuration as a :class:`Packing` in the input particle order."""
         order = np.argsort(self.ids)

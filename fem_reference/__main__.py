@@ -97,10 +97,9 @@ def _packing_options(parser):
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--from", dest="source", metavar="NPZ",
                         help="a dem_mini packing file (positions, radii, lengths)")
-    source.add_argument("--n-particles", type=int, help="particles of a dem_mini.random_packing")
+    source.add_argument("--n-particles", type=int, help="particles of a dem_mini.jamming.jammed_packing")
     parser.add_argument("--seed", type=int, default=1, help="seed of the random packing (1)")
-    parser.add_argument("--start-density", type=float, default=0.6, help="relative density of the random packing (0.6)")
-    parser.add_argument("--polydispersity", type=float, default=0.0, help="radius coefficient of variation (0)")
+    parser.add_argument("--polydispersity", type=float, default=0.1, help="radius coefficient of variation (0.1)")
     parser.add_argument("--to-density", type=float, required=True, help="final relative density")
     parser.add_argument("--path", choices=PATHS, default="hydrostatic", help="strain path (hydrostatic)")
     _material_options(parser)
@@ -122,7 +121,8 @@ def _packing_options(parser):
 
 
 def _build_packing(args):
-    from dem_mini.packing import Packing as DemPacking, random_packing
+    from dem_mini.jamming import jammed_packing
+    from dem_mini.packing import Packing as DemPacking
 
     material = Material(E=args.E, nu=args.nu, yield_stress=args.yield_stress, volumetric=args.volumetric)
     m = args.m if args.m is not None else max(1, round(2 * args.n / 3))
@@ -133,8 +133,11 @@ def _build_packing(args):
             print(f"fem_reference packing: {args.source} expanded to close its overlaps, D "
                   f"{loaded.relative_density:.5f} → {dem.relative_density:.5f}", file=sys.stderr)
     else:
-        dem = random_packing(args.n_particles, args.radius, args.start_density, seed=args.seed,
-                             polydispersity=args.polydispersity)
+        jammed = jammed_packing(args.n_particles, args.radius, seed=args.seed, polydispersity=args.polydispersity)
+        dem = jammed.packing
+        print(f"fem_reference packing: seed {args.seed} jammed at D = {jammed.jammed_density:.5f} with "
+              f"{jammed.rattlers} rattlers, Z = {jammed.coordination:.3f}; expanded to touching contacts, "
+              f"D = {dem.relative_density:.5f}", file=sys.stderr)
     return PackingScene(material, Packing.from_dem(dem, n=args.n, m=m), args.path, args.to_density,
                         loading_periods=args.loading_periods, ramp_periods=args.ramp_periods,
                         hold_periods=args.hold_periods, damping=args.damping, outputs=args.outputs,

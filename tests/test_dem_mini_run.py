@@ -161,3 +161,22 @@ def test_command_line_compresses_and_reports(tmp_path, capsys):
     assert read_history(tmp_path)["relative_density"][-1] >= 0.63 * (1 - 1e-9)
     assert main(["compress", "--n", "200", "--to-density", "0.5", "--out", str(tmp_path / "bad")]) == 2
     assert "to_density must be >" in capsys.readouterr().err
+
+
+def test_every_stage_end_writes_its_contact_forces_and_they_give_the_stress_by_the_virial(tmp_path):
+    packing = simple_cubic_packing(3, RADIUS, 2.0 * RADIUS)  # 27 touching spheres, 81 contacts
+    stages = [Compression(to_density=0.53, rate=2.0), Compression(to_density=0.56, rate=2.0)]
+    history = run(packing, LAW, stages, out=tmp_path, control_interval=50, history_interval=50)
+    for k, target in enumerate((0.53, 0.56), start=1):
+        contacts = load_npz(tmp_path / f"stage{k}_contacts.npz")
+        density = float(contacts["relative_density"])
+        assert density == pytest.approx(target, rel=1e-4)  # within a step
+        first, second, force = contacts["first"], contacts["second"], contacts["force"]
+        assert len(force) == 81 and np.all(first < second) and np.all(force > 0)
+        # a simple-cubic lattice compressed isotropically: one Hertz force on every contact
+        row = int(np.argmin(np.abs(history["relative_density"] - density)))
+        spacing = (4.0 / 3.0 * np.pi * RADIUS**3 / density) ** (1.0 / 3.0)
+        np.testing.assert_allclose(force, LAW.force(2.0 * RADIUS - spacing), rtol=1e-6)
+        virial = force.sum() * spacing / 3.0  # Σ f d over three axes, per axis
+        assert history["stress_xx"][row] == pytest.approx(virial / packing.volume / (spacing / (2 * RADIUS))**3,
+                                                          rel=1e-3)

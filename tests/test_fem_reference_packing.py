@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
+from dem_mini.jamming import jammed_packing
 from fem_reference import Material, Simulation, WallSchedule, octant_mesh
 from fem_reference import _contact_kernels as kernels
 from fem_reference.element import ElementReference
@@ -366,14 +367,16 @@ def test_a_packing_run_resumes_to_the_history_of_an_uninterrupted_one(tmp_path, 
         np.testing.assert_array_equal(contacts[0][key], contacts[1][key], err_msg=key)
 
 
-def test_the_cli_compresses_a_random_packing_into_a_run_directory(tmp_path):
+def test_the_cli_compresses_a_jammed_random_packing_into_a_run_directory(tmp_path):
     out = tmp_path / "run"
-    status = main(["packing", "--n-particles", "17", "--seed", "1", "--start-density", "0.5", "--to-density", "0.505",
+    status = main(["packing", "--n-particles", "16", "--seed", "2", "--to-density", "0.61",
                    "--path", "hydrostatic", "--nu", "0.3", "--yield-stress", "100e6", "--n", "2",
                    "--loading-periods", "2", "--ramp-periods", "0.5", "--outputs", "2", "--out", str(out)])
     assert status == 0
     history = np.load(out / "history.npz")
     # the density of the discrete spheres, at the last output (one step before the end)
-    assert history["relative_density"][-1] == pytest.approx(0.505, rel=1e-3)
-    assert history["relative_density"][0] > 0.5 * (1 + sphere_mesh(1.0, 2, 1).volume_error())
+    assert history["relative_density"][-1] == pytest.approx(0.61, rel=1e-3)
+    start = jammed_packing(16, 0.5e-3, seed=2, polydispersity=0.1).packing  # the CLI's defaults
+    expected = start.relative_density * (1 + sphere_mesh(1.0, 2, 1).volume_error())
+    assert expected < history["relative_density"][0] < 0.61  # the first row: half-way in time
     assert (out / "contacts.npz").exists() and (out / "checkpoint.npz").exists()

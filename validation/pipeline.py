@@ -14,10 +14,13 @@
    comparison** (:mod:`validation.triaxial_comparison`) and the **lattice comparison**
    (:mod:`validation.lattice_comparison`) on the committed dataset's BCC and FCC cases and its
    added triaxial paths (no mode reruns those);
-4. **error against cost** (:mod:`validation.error_vs_cost`), with the DEM compactions;
-5. **stability matrix** (:mod:`validation.stability_matrix`);
-6. **snapshots** (:mod:`validation.snapshots`);
-7. **report**: ``REPORT.md`` and its figures (:mod:`validation.report`).
+4. **multi-particle FEM** (:mod:`validation.mpfem_comparison`): every DEM law on the committed
+   MPFEM packings' own start state and path; quick mode reads the committed MPFEM runs, ``full``
+   reruns them from their own ``run.json`` and start packing (about an hour each);
+5. **error against cost** (:mod:`validation.error_vs_cost`), with the DEM compactions;
+6. **stability matrix** (:mod:`validation.stability_matrix`);
+7. **snapshots** (:mod:`validation.snapshots`);
+8. **report**: ``REPORT.md`` and its figures (:mod:`validation.report`).
 
 Runs go into ``work_dir``; each is read back if finished and resumed if interrupted, so a killed
 ``--full`` run continues where it stopped (default ``runs/validation-full``, relative to the
@@ -118,7 +121,7 @@ def dataset_status(data_dir):
 def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
     """Run every stage and write the report; returns the path of ``REPORT.md``."""
     from . import default_law, error_vs_cost, hydrostatic_comparison, mdr, report, snapshots, stability_matrix
-    from . import lattice_comparison, triaxial_comparison
+    from . import lattice_comparison, mpfem_comparison, triaxial_comparison
     from .hydrostatic_comparison import hydrostatic_curves
 
     mode = MODES[mode]
@@ -156,6 +159,8 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
             hydro.calibrations, paths, figures_dir, anchor.triaxial_forces))
         lattice = stages.run("lattice comparison", lambda: lattice_comparison.compare(
             lattices, hydro.calibrations, figures_dir, anchor.lattice_extra()))
+        mpfem = stages.run("multi-particle FEM", lambda: mpfem_comparison.compare(
+            work_dir / "mpfem", figures_dir, rerun=not mode.use_dataset, log=log))
         hydro.rows.extend(anchor.hydrostatic)
         triax[0].extend(anchor.triaxial)
         hydrostatic_comparison.write_csv(figures_dir / "hydrostatic_errors.csv", hydro.rows)
@@ -171,7 +176,7 @@ def run_validation(mode="quick", work_dir=None, report_path=None, log=print):
             triaxial=triax, cost_rows=cost[0], cost_figure=cost[2], matrix=matrix,
             snapshots=pictures, stage_times=stages.times, load_before=load_before,
             total_time=time.perf_counter() - started, figures_dir=figures_dir, onset_profile=profile,
-            mdr=anchor, lattice=lattice)
+            mdr=anchor, lattice=lattice, mpfem=mpfem)
         path = stages.run("report", lambda: report.write(context, report_path))
     finally:
         if temporary is not None:

@@ -47,6 +47,7 @@ class Context:
     onset_profile: list
     mdr: object
     lattice: tuple = ((), None, {})
+    mpfem: object = None
 
 
 def _pct(value, digits=1):
@@ -606,6 +607,52 @@ Above D = 0.9 (median / max):
 """
 
 
+def mpfem_section(context, report_dir):
+    result = context.mpfem
+    if result is None or not result.cases:
+        return ("### Random packings: the multi-particle FEM\n\nThe dataset holds no multi-particle FEM run "
+                "(`validation/data/mpfem/`).\n")
+    from .mpfem_comparison import FORCE_DENSITIES, MEAN_STRESS_GOAL, RATIO_GOAL, STRESS_WINDOW
+
+    low, high = STRESS_WINDOW
+    stress = _table(["case", "law", "mean stress median", "max", "K = σ_l/σ_a: max |ΔK|", "K end (FEM → law)"],
+                    [[r["case"], r["law"], _pct(r["median"]), _pct(r["max"]),
+                      f"{r['ratio_max']:.3f}" if "ratio_max" in r else "–",
+                      f"{r['ratio_fem_end']:.3f} → {r['ratio_end']:.3f}" if "ratio_max" in r else "–"]
+                     for r in result.stress_rows])
+    forces = _table(["case", "law", "D", "Z FEM", "Z law", "mean force FEM [N]", "law [N]", "CV FEM", "CV law"],
+                    [[r["case"], r["law"], f"{r['density']:.2f}", f"{r['fem_z']:.2f}", f"{r['z']:.2f}",
+                      f"{r['fem_mean']:.3g}", f"{r['mean']:.3g}", f"{r['fem_cv']:.2f}", f"{r['cv']:.2f}"]
+                     for r in result.force_rows])
+    figures = "\n\n".join(_figure(context, path, f"MPFEM {path.stem[6:].replace('_', ' ')}: mean stress (and "
+                                                  "lateral/axial ratio) against D, the FEM (thick) and the laws",
+                                    report_dir) for path in result.figures)
+    index = "; ".join(f"{c.name}: n = {c.level}, {c.wall_time / 60:.0f} min" for c in result.cases.values())
+    return f"""### Random packings: the multi-particle FEM
+
+Sixteen jammed, rattler-free spheres (10 % polydisperse; `dem_mini.jamming`) meshed whole and
+compressed in a periodic cell to D = 0.95 (`fem_reference.packing`, docs/fem.md §7; {index};
+the commands in `validation/data/mpfem/index.csv`). dem_mini runs every law on the same packing
+(radii of the discrete spheres, tiled 2 × 2 × 2) along the same path (hydrostatic, or closed die:
+L_x only), and LAMMPS's MDR where its rows are given. Errors of the mean stress |p/p_FEM − 1|
+over D ∈ [{low}, {high}] (median / max); for the closed die the largest difference of
+K = σ_lateral/σ_axial. Goal: mean stress within {_pct(MEAN_STRESS_GOAL, 0)}, K within {RATIO_GOAL}.
+{result.verdict}
+
+{stress}
+
+Contact forces at D = {', '.join(f'{d:g}' for d in FORCE_DENSITIES)}: force-carrying contacts
+per particle Z, mean normal force and its coefficient of variation (FEM: every contact pair and
+image at the history row nearest D).
+
+{forces}
+
+{figures}
+
+{result.notes}
+"""
+
+
 def mdr_triaxial_verdict(rows):
     """Wall by wall: the particle-state law against each MDR row set (median and maximum |e|)."""
     from .triaxial_comparison import STATE_LAW
@@ -745,7 +792,8 @@ def write(context, path):
     report_dir = path.parent
     text = "\n".join([
         header(context, report_dir), summary_section(context), data_section(context), hydrostatic_section(context, report_dir),
-        triaxial_section(context, report_dir), lattice_section(context, report_dir), cost_section(context, report_dir), matrix_section(context),
+        triaxial_section(context, report_dir), lattice_section(context, report_dir), mpfem_section(context, report_dir),
+        cost_section(context, report_dir), matrix_section(context),
         snapshot_section(context, report_dir), limits_section(context),
     ])
     atomic_write_text(path, text)

@@ -7,15 +7,20 @@
 - one particle in a cubic cell (contact with its own images) against the octant's simple-cubic
   scene (rigid walls);
 - an undamped collision: momentum and energy; the energy balance of a chain at two rates;
-- element-steps per second of a packing step against the octant's, in the same process.
+- element-steps per second of a packing step against the octant's, in the same process;
+- the jammed 16-sphere start packings of seeds 1–8 (dem_mini.jamming): density, rattlers, Z;
+- the MPFEM dataset (validation/data/mpfem/): ``mpfem`` prints the command of every run (into
+  ``runs/mpfem/``) and writes the dataset, its index and its mesh and rate checks from the
+  finished runs.
 
-    python -m validation.studies.study_fem_packing [critical|hertz|cubic|collision|energy|speed ...]
+    python -m validation.studies.study_fem_packing [critical|hertz|cubic|collision|energy|speed|jamming|mpfem ...]
 """
 
 import math
 import os
 import sys
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -178,9 +183,58 @@ def speed_table(n=6, m=4, steps=100):
         print(f"{name:22s} {elements:7d} elements  {rate / 1e6:6.3f} M element-steps/s")
 
 
+def jamming_table(seeds=range(1, 9), n=16, polydispersity=0.1):
+    """The jammed packings of the CLI's defaults (``--n-particles 16 --polydispersity 0.1``)."""
+    from dem_mini.jamming import jammed_packing
+
+    print(f"\njammed packings of {n} spheres, {polydispersity:.0%} polydisperse (dem_mini.jamming.jammed_packing)")
+    print("seed  rattlers   Z      D jammed  D touching")
+    for seed in seeds:
+        jammed = jammed_packing(n, RADIUS, seed=seed, polydispersity=polydispersity)
+        print(f"{seed:4d}  {jammed.rattlers:8d}  {jammed.coordination:5.3f}  {jammed.jammed_density:8.5f}  "
+              f"{jammed.packing.relative_density:10.5f}")
+
+
+MPFEM_RUNS = Path("runs") / "mpfem"
+MPFEM_OPTIONS = "--to-density 0.95 --nu 0.3 --yield-stress 100e6 --outputs 50"
+
+
+def mpfem_command(seed, path, n=6, periods=50):
+    """The command of one MPFEM run and its directory (under ``runs/mpfem``)."""
+    out = MPFEM_RUNS / f"s{seed}_{path}_n{n}_T{periods}"
+    return (f"python -m fem_reference packing --n-particles 16 --seed {seed} --path {path} {MPFEM_OPTIONS} "
+            f"--n {n} --loading-periods {periods} --out {out.as_posix()}"), out
+
+
+def mpfem_table():
+    """The dataset's runs (two seeds × two paths at n = 6, 50 T₁; seed 2 hydrostatic also at n = 4
+    over 50 and 100 T₁ for the mesh and rate checks); writes the dataset once all have finished."""
+    from validation import mpfem_comparison as mc
+
+    runs = {f"s{seed}_{path}": mpfem_command(seed, path) for seed in (2, 6) for path in ("hydrostatic", "closed_die")}
+    checks = {"convergence.csv": (mpfem_command(2, "hydrostatic", n=4), runs["s2_hydrostatic"]),
+              "rate.csv": (mpfem_command(2, "hydrostatic", n=4, periods=100), mpfem_command(2, "hydrostatic", n=4))}
+    print("\nMPFEM dataset runs:")
+    for command, _ in [*runs.values(), *(c[0] for c in checks.values())]:
+        print(f"  {command}")
+    finished = [out for _, out in [*runs.values(), *(c[0] for c in checks.values())]
+                if (out / "outcome.json").exists()]
+    if len(finished) < len(runs) + len(checks):
+        print(f"{len(finished)} of {len(runs) + len(checks)} runs finished: the dataset is not written")
+        return
+    mc.DATA_DIR.mkdir(parents=True, exist_ok=True)
+    mc.write_dataset({name: out for name, (_, out) in runs.items()},
+                     commands={name: command for name, (command, _) in runs.items()})
+    for name, (first, second) in checks.items():
+        mc.write_check(name, "s2_hydrostatic", first[1], second[1])
+        print(mc.check_note(name))
+    print(f"written: {mc.DATA_DIR}")
+
+
 if __name__ == "__main__":
     print(f"load average {os.getloadavg()}")
     tables = {"critical": critical_table, "hertz": hertz_table, "cubic": cubic_table, "collision": collision_table,
-              "energy": energy_table, "speed": speed_table}
+              "energy": energy_table, "speed": speed_table, "jamming": jamming_table,
+              "mpfem": mpfem_table}
     for name in sys.argv[1:] or tables:
         tables[name]()
