@@ -27,6 +27,8 @@ def test_every_case_of_the_dataset_is_a_finished_run_to_full_compaction(cases):
         element = (h["element_stress_xx"] + h["element_stress_yy"] + h["element_stress_zz"])[-1]
         contact = (h["stress_xx"] + h["stress_yy"] + h["stress_zz"])[-1]
         assert contact == pytest.approx(element, rel=0.05), name
+        # no interpenetration beyond 1 % of the mean radius (the penalty's tolerance, docs/fem.md §7.3)
+        assert h["max_penetration"].max() < 0.01 * np.mean(case.radii), name
         if case.path == "closed_die":  # only L_x moves
             assert h["length_y"][-1] == h["length_y"][0] and h["length_x"][-1] < 0.7 * h["length_x"][0]
 

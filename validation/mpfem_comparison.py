@@ -19,7 +19,7 @@ forces are written (``stage<k>_contacts.npz``).
 
 **Measures** (:func:`stress_rows`). The mean stress p = −tr σ / 3 of the FEM's contact virial and
 of the DEM at equal D on the rows with D ∈ :data:`STRESS_WINDOW`: median and largest
-|p_DEM/p_FEM − 1|; for the closed die also the axial stress σ_a = −σ_xx, the lateral
+|p_DEM/p_FEM − 1|, and the same over :data:`DENSE_WINDOW`; for the closed die also the axial stress σ_a = −σ_xx, the lateral
 σ_l = −(σ_yy + σ_zz)/2 and the largest |K_DEM − K_FEM| of K = σ_l/σ_a. The goal (issue 25): mean
 stress within 10 %, K within 0.1. :func:`force_rows`: per case and D ∈ :data:`FORCE_DENSITIES` the
 number of force-carrying contacts per particle, the mean contact force and its coefficient of
@@ -51,6 +51,8 @@ CASES = ("s2_hydrostatic", "s6_hydrostatic", "s2_closed_die", "s6_closed_die")
 STRESS_WINDOW = (0.7, 0.95)
 """Relative densities over which the stresses are compared (below 0.7 the stresses of a 16-sphere
 cell are a few contacts' worth and the DEM's start gaps, R_p0 − R_h0, still matter)."""
+DENSE_WINDOW = (0.85, 0.95)
+"""The dense end of :data:`STRESS_WINDOW`, reported on its own."""
 FORCE_DENSITIES = (0.85, 0.9, 0.95)
 """Relative densities of the per-contact force comparison."""
 MEAN_STRESS_GOAL = 0.10
@@ -196,7 +198,9 @@ def dem_run(case, label, law, directory, rate=DEM_RATE):
         run(dem_packing(case), law, stages, out=directory, settings={"particle_density": PARTICLE_DENSITY},
             history_interval=100, control_interval=50, resume=resume)
         io.atomic_write_json(timing, {"wall_time": time.perf_counter() - started, "law": label})
-    contacts = [dict(io.load_npz(directory / f"stage{k}_contacts.npz")) for k in range(1, len(FORCE_DENSITIES) + 1)]
+    particles = {"particles": case.radii.size * int(np.prod(TILES))}
+    contacts = [dict(io.load_npz(directory / f"stage{k}_contacts.npz"), **particles)
+                for k in range(1, len(FORCE_DENSITIES) + 1)]
     return io.read_history(directory), contacts, json.loads(timing.read_text())["wall_time"]
 
 
@@ -212,7 +216,9 @@ def stress_errors(case, history, window=STRESS_WINDOW):
     d, p, a, lateral = dem_stresses(history)
     rows = (d_fem >= window[0]) & (d_fem <= window[1] + 1e-9) & (p_fem > 0)
     mean = np.abs(_interpolated(d_fem[rows], d, p) / p_fem[rows] - 1.0)
+    dense = d_fem[rows] >= DENSE_WINDOW[0]
     errors = {"median": float(np.nanmedian(mean)), "max": float(np.nanmax(mean)),
+              "dense_median": float(np.nanmedian(mean[dense])), "dense_max": float(np.nanmax(mean[dense])),
               "rows": int(np.count_nonzero(np.isfinite(mean)))}
     if case.path == "closed_die":
         k_fem = l_fem[rows] / a_fem[rows]
@@ -254,10 +260,9 @@ def force_rows(cases, contact_sets):
     for name, case in cases.items():
         n_fem = len(case.radii)
         for label, per_stage in contact_sets.get(name, {}).items():
-            n_dem = n_fem * int(np.prod(TILES))
             for density, contacts in zip(FORCE_DENSITIES, per_stage):
                 fem = force_summary(fem_contact_forces(case, density), n_fem)
-                dem = force_summary(contacts["force"], n_dem)
+                dem = force_summary(contacts["force"], int(contacts["particles"]))
                 rows.append({"case": name, "law": label, "density": density, "fem_z": fem[0], "fem_mean": fem[1],
                              "fem_cv": fem[2], "z": dem[0], "mean": dem[1], "cv": dem[2]})
     return rows
@@ -284,12 +289,52 @@ def rate_check(case, work_dir, label=PARTICLE_STATE, factor=0.5):
     """Largest relative change of the DEM mean stress over :data:`STRESS_WINDOW` when the rate is
     multiplied by ``factor``: the DEM twin's distance from quasi-static."""
     law = dem_laws(case)[label]
-    base, _, _ = dem_run(case, label, law, Path(work_dir) / "rate" / "base")
-    slow, _, _ = dem_run(case, label, law, Path(work_dir) / "rate" / "slow", rate=DEM_RATE * factor)
+    base, _, _ = dem_run(case, label, law, Path(work_dir) / case.name / _slug(label))
+    slow, _, _ = dem_run(case, label, law, Path(work_dir) / case.name / f"{_slug(label)}_rate{factor:g}",
+                         rate=DEM_RATE * factor)
     d, p, _, _ = dem_stresses(base)
     d_slow, p_slow, _, _ = dem_stresses(slow)
     grid = np.linspace(*STRESS_WINDOW, 26)
     return float(np.max(np.abs(_interpolated(grid, d, p) / _interpolated(grid, d_slow, p_slow) - 1.0)))
+
+
+MDR_PSI_B = (0.5, 0.2)
+"""ψ_b of the MDR rows: LAMMPS's examples' value and the best of the single-particle sweep
+(:func:`validation.mdr.sweep_psi_b`)."""
+
+
+def mdr_runs(cases, cache_dir=None, log=print):
+    """LAMMPS's MDR (:mod:`validation.mdr_packing`) on every case's packing (the discrete radii,
+    untiled: LAMMPS takes a 16-sphere cell) and path: (histories, contact sets) as
+    :func:`run_laws` gives them, and a note (empty, or why MDR is missing or diverged)."""
+    from densecontact import DivergenceError
+    from dem_mini import Packing
+
+    from .mdr import LAW_NAME, MdrModel, MdrUnavailable
+    from .mdr_packing import RATE as MDR_RATE, mdr_packing_run
+
+    histories, contact_sets, notes = {}, {}, []
+    for name, case in cases.items():
+        m = case.material
+        packing = Packing(case.centres, case.radii * discrete_radius_scale(case.level), case.lengths)
+        for psi_b in MDR_PSI_B:
+            label = f"{LAW_NAME}, ψ_b = {psi_b:g}"
+            try:
+                run = mdr_packing_run(packing, MdrModel(m["E"], m["nu"], m["yield_stress"], psi_b), case.path,
+                                      0.95, rate=MDR_RATE, force_densities=FORCE_DENSITIES,
+                                      cache_dir=cache_dir)
+            except MdrUnavailable as error:
+                return {}, {}, f"MDR rows skipped: {error}"
+            except DivergenceError as error:
+                notes.append(f"{label} on {name} stopped: {error}")
+                continue
+            histories.setdefault(name, {})[label] = {
+                "relative_density": run.relative_density,
+                **{f"stress_{a}{a}": getattr(run, f"stress_{a}{a}") for a in "xyz"}}
+            contact_sets.setdefault(name, {})[label] = [
+                {"force": run.contacts[d].force, "particles": case.radii.size} for d in FORCE_DENSITIES]
+            log(f"  {name} {label}: LAMMPS loop {run.loop_time:.1f} s")
+    return histories, contact_sets, " ".join(notes)
 
 
 @dataclass(frozen=True)
@@ -384,19 +429,23 @@ def rerun_dataset(work_dir, data_dir=DATA_DIR, log=print):
     return write_dataset(runs, Path(work_dir) / "data") if runs else Path(work_dir) / "data"
 
 
-def compare(work_dir, figures_dir, mdr_runs=None, data_dir=DATA_DIR, rerun=False, log=print):
-    """Every law (and MDR's histories ``mdr_runs[case][label]``, if given) against every case;
-    ``rerun``: against the cases rerun here (:func:`rerun_dataset`) instead of the committed ones."""
+def compare(work_dir, figures_dir, data_dir=DATA_DIR, rerun=False, mdr=True, log=print):
+    """Every law and (``mdr``) LAMMPS's MDR against every case; ``rerun``: against the cases rerun
+    here (:func:`rerun_dataset`) instead of the committed ones."""
     if rerun:
         data_dir = rerun_dataset(work_dir, data_dir, log)
     cases = load_cases(data_dir)
     if not cases:
         return MpfemResult({}, [], [], [], "", "")
     histories, contacts, _ = run_laws(cases, work_dir, log)
-    for name, runs in (mdr_runs or {}).items():
-        histories.setdefault(name, {}).update(runs)
+    mdr_note = ""
+    if mdr:
+        mdr_histories, mdr_contacts, mdr_note = mdr_runs(cases, Path(work_dir) / "mdr", log)
+        for name in mdr_histories:
+            histories[name].update(mdr_histories[name])
+            contacts[name].update(mdr_contacts[name])
     rows = stress_rows(cases, histories)
-    notes = " ".join([*(check_note(name, data_dir) for name in CHECKS), quality_note(cases)])
+    notes = " ".join([*(check_note(name, data_dir) for name in CHECKS), quality_note(cases), mdr_note])
     return MpfemResult(cases, rows, force_rows(cases, contacts), plot(cases, histories, figures_dir), verdict(rows),
                        notes)
 
@@ -443,21 +492,26 @@ def _table(rows, columns):
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m validation.mpfem_comparison", description=__doc__.splitlines()[0])
     parser.add_argument("--work-dir", default="runs/mpfem_comparison", help="DEM run directories (runs/mpfem_comparison)")
+    parser.add_argument("--no-mdr", action="store_true", help="without LAMMPS's MDR rows")
     parser.add_argument("--rate-check", action="store_true", help="also halve the DEM rate on the first case")
     args = parser.parse_args(argv)
-    cases = load_cases()
-    if not cases:
+    if not load_cases():
         print(f"no MPFEM cases in {DATA_DIR}", file=sys.stderr)
         return 1
-    histories, contacts, _ = run_laws(cases, args.work_dir)
-    print(_table(stress_rows(cases, histories), ["case", "law", "median", "max", "rows"]))
-    closed = [r for r in stress_rows(cases, histories) if "ratio_max" in r]
+    figures = Path(args.work_dir) / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    result = compare(args.work_dir, figures, mdr=not args.no_mdr)
+    print(_table(result.stress_rows, ["case", "law", "median", "max", "dense_median", "dense_max", "rows"]))
+    closed = [r for r in result.stress_rows if "ratio_max" in r]
     if closed:
         print(_table(closed, ["case", "law", "ratio_max", "ratio_fem_end", "ratio_end"]))
-    print(_table(force_rows(cases, contacts), ["case", "law", "density", "fem_z", "z", "fem_mean", "mean", "fem_cv", "cv"]))
+    print(_table(result.force_rows, ["case", "law", "density", "fem_z", "z", "fem_mean", "mean", "fem_cv", "cv"]))
+    print(result.verdict)
+    print(result.notes)
     if args.rate_check:
-        first = next(iter(cases.values()))
-        print(f"rate check ({first.name}, particle state, rate halved): {rate_check(first, args.work_dir):.4f}")
+        first = next(iter(result.cases.values()))
+        print(f"rate check ({first.name}, {PARTICLE_STATE}, DEM rate halved): largest change of the mean stress "
+              f"{rate_check(first, args.work_dir):.2%}")
     return 0
 
 

@@ -491,7 +491,7 @@ def triaxial_section(context, report_dir):
     plain = ("The hydrostatic law does **not** carry over to: " + ", ".join(bad) + " (median error of the "
              "better of the two Model A+G variants above 5 %)." if bad else
              "Both Model A+G variants stay within 5 % median error on every triaxial wall.")
-    return f"""## 2. Beyond the simple-cubic cell: triaxial paths and lattice dies
+    return f"""## 2. Beyond the simple-cubic cell: triaxial paths, lattice dies, random packings
 
 ### Triaxial paths (ν = 0.3, σy = 100 MPa)
 
@@ -612,11 +612,13 @@ def mpfem_section(context, report_dir):
     if result is None or not result.cases:
         return ("### Random packings: the multi-particle FEM\n\nThe dataset holds no multi-particle FEM run "
                 "(`validation/data/mpfem/`).\n")
-    from .mpfem_comparison import FORCE_DENSITIES, MEAN_STRESS_GOAL, RATIO_GOAL, STRESS_WINDOW
+    from .mpfem_comparison import DENSE_WINDOW, FORCE_DENSITIES, MEAN_STRESS_GOAL, RATIO_GOAL, STRESS_WINDOW
 
     low, high = STRESS_WINDOW
-    stress = _table(["case", "law", "mean stress median", "max", "K = σ_l/σ_a: max |ΔK|", "K end (FEM → law)"],
-                    [[r["case"], r["law"], _pct(r["median"]), _pct(r["max"]),
+    stress = _table(["case", "law", "mean stress median", "max", f"D ≥ {DENSE_WINDOW[0]}: median", "max",
+                     "K = σ_l/σ_a: max |ΔK|", "K end (FEM → law)"],
+                    [[r["case"], r["law"], _pct(r["median"]), _pct(r["max"]), _pct(r["dense_median"]),
+                      _pct(r["dense_max"]),
                       f"{r['ratio_max']:.3f}" if "ratio_max" in r else "–",
                       f"{r['ratio_fem_end']:.3f} → {r['ratio_end']:.3f}" if "ratio_max" in r else "–"]
                      for r in result.stress_rows])

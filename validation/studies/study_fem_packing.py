@@ -199,19 +199,24 @@ MPFEM_RUNS = Path("runs") / "mpfem"
 MPFEM_OPTIONS = "--to-density 0.95 --nu 0.3 --yield-stress 100e6 --outputs 50"
 
 
-def mpfem_command(seed, path, n=6, periods=50):
+def mpfem_command(seed, path, n=6, periods=50, penalty=1):
     """The command of one MPFEM run and its directory (under ``runs/mpfem``)."""
-    out = MPFEM_RUNS / f"s{seed}_{path}_n{n}_T{periods}"
+    out = MPFEM_RUNS / (f"s{seed}_{path}_n{n}_T{periods}" + (f"_p{penalty:g}" if penalty != 1 else ""))
     return (f"python -m fem_reference packing --n-particles 16 --seed {seed} --path {path} {MPFEM_OPTIONS} "
-            f"--n {n} --loading-periods {periods} --out {out.as_posix()}"), out
+            f"--n {n} --loading-periods {periods}" + (f" --penalty {penalty:g}" if penalty != 1 else "")
+            + f" --out {out.as_posix()}"), out
 
 
 def mpfem_table():
     """The dataset's runs (two seeds × two paths at n = 6, 50 T₁; seed 2 hydrostatic also at n = 4
-    over 50 and 100 T₁ for the mesh and rate checks); writes the dataset once all have finished."""
+    over 50 and 100 T₁ for the mesh and rate checks); writes the dataset once all have finished.
+    Seed 6's closed die runs at penalty α = 2: at α = 1 a surface node passed the search depth at
+    D = 0.929 (``DivergenceError``)."""
     from validation import mpfem_comparison as mc
 
-    runs = {f"s{seed}_{path}": mpfem_command(seed, path) for seed in (2, 6) for path in ("hydrostatic", "closed_die")}
+    penalty = {(6, "closed_die"): 2}
+    runs = {f"s{seed}_{path}": mpfem_command(seed, path, penalty=penalty.get((seed, path), 1))
+            for seed in (2, 6) for path in ("hydrostatic", "closed_die")}
     checks = {"convergence.csv": (mpfem_command(2, "hydrostatic", n=4), runs["s2_hydrostatic"]),
               "rate.csv": (mpfem_command(2, "hydrostatic", n=4, periods=100), mpfem_command(2, "hydrostatic", n=4))}
     print("\nMPFEM dataset runs:")
