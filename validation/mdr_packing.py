@@ -81,6 +81,9 @@ PRESSURE_LIMIT = 1e3
 """The run stops with an error once the pressure exceeds this multiple of the yield stress (diverged)."""
 ROWS = 400
 """Default number of history rows."""
+DENSITY_TOLERANCE = 1e-6
+"""Relative shortfall of the last row's density that :meth:`PackingHistory.at` still accepts as
+the target (the run's step count is rounded)."""
 _DUMP = "pairs.{}.txt"
 _COLUMNS = ("step", "volume", "lx", "ly", "lz", "stress_xx", "stress_yy", "stress_zz", "stress_xy",
             "stress_xz", "stress_yz", "kinetic_energy", "contacts", "radius_ratio", "mean_psi", "bulk_fraction")
@@ -316,7 +319,7 @@ class PackingHistory:
         """The column ``name`` (``pressure``, ``stress_xx`` …) at the relative density ``density``,
         linear between rows; a ``ValueError`` outside the run's range."""
         low, high = self.relative_density[0], self.relative_density[-1]
-        if not low <= density <= high * (1.0 + 1e-9):
+        if not low <= density <= high * (1.0 + DENSITY_TOLERANCE):  # the last step's rounding
             raise ValueError(f"density must be in [{low:.6g}, {high:.6g}], got {density!r}")
         return float(np.interp(density, self.relative_density, np.asarray(getattr(self, name))))
 
@@ -547,6 +550,7 @@ def main(argv=None):
                         help=f"ζ_b of fix viscous, γ = 2 ζ_b ω_ref m (default {BACKGROUND_DAMPING})")
     parser.add_argument("--rate", type=float, default=RATE, help=f"true strain rate per axis [1/s] (default {RATE})")
     parser.add_argument("--particle-density", type=float, default=1000.0)
+    parser.add_argument("--dt", type=float, help="time step [s] (default: DT_FACTOR / ω_ref)")
     parser.add_argument("--rate-check", action="store_true", help="also run at half the rate and print the change")
     parser.add_argument("--no-cache", action="store_true", help="run even if cached (measures the run time)")
     parser.add_argument("--timeout", type=float, default=1800.0)
@@ -556,6 +560,7 @@ def main(argv=None):
         model = MdrModel(args.E, args.nu, args.yield_stress, psi_b=args.psi_b, damping=args.damping)
         densities = [d for d in TABLE_DENSITIES if packing.relative_density < d <= args.to_density]
         options = {"particle_density": args.particle_density, "background_damping": args.background_damping,
+                   "dt": args.dt,
                    "cache_dir": False if args.no_cache else None, "timeout": args.timeout,
                    "force_densities": densities}
         rates = (args.rate, 0.5 * args.rate) if args.rate_check else (args.rate,)
