@@ -40,6 +40,11 @@ property/local patom1 patom2`` and ``compute pair/local dist force``, both ``cut
 the LAMMPS version (as :mod:`validation.mdr`), written atomically. ``python -m
 validation.mdr_packing`` prints the table of a run and, with ``--rate-check``, what halving the
 rate changes.
+
+**Limits** (numbers in ``docs/mdr_packing.md``): on the 16-sphere packing of the MPFEM, halving
+the rate changes the hydrostatic pressure at D = 0.9 by 2–4 %, a rearrangement of the few
+particles by more at D ≈ 0.8, and the closed die past D ≈ 0.8 by far more: MDR's apparent radii
+run away there and the pressure first doubles, then collapses.
 """
 
 import argparse
