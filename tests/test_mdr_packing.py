@@ -150,3 +150,25 @@ def test_a_run_past_its_timeout_stops_with_a_clear_error(lammps):
     run = _run(simple_cubic_packing(3, RADIUS, 2.0 * RADIUS), to_density=0.6, rate=1.0)
     with pytest.raises(DivergenceError, match="timeout"):
         mdr_packing.run_packing(run, cache_dir=False, timeout=2.0)
+
+
+def test_work_is_the_stress_times_the_volume_change():
+    """Constant hydrostatic stress σ: W = Σ_k ∫ σ V dε_k = σ (V_0 − V); KE/W follows; at() interpolates in D."""
+    rows, sigma = 2001, 5e6
+    lengths = np.repeat((1e-3 * np.exp(-np.linspace(0.0, 0.1, rows)))[:, None], 3, axis=1)
+    volume = np.prod(lengths, axis=1)
+    constant = np.full(rows, sigma)
+    zeros = np.zeros(rows)
+    history = mdr_packing.PackingHistory(
+        step=np.arange(rows), time=np.arange(rows) * 1e-8, relative_density=0.5 * volume[0] / volume,
+        lengths=lengths, stress_xx=constant, stress_yy=constant, stress_zz=constant, stress_xy=zeros,
+        stress_xz=zeros, stress_yz=zeros, coordination=zeros, kinetic_energy=np.full(rows, 1e-9),
+        radius_ratio=np.ones(rows), mean_psi=np.ones(rows), bulk_fraction=zeros)
+    np.testing.assert_allclose(history.work[1:], sigma * (volume[0] - volume[1:]), rtol=1e-5)
+    assert np.isnan(history.kinetic_ratio[0]) and history.kinetic_ratio[-1] == pytest.approx(1e-9 / history.work[-1])
+    assert history.at(0.6, "pressure") == pytest.approx(sigma)
+    assert history.at(history.relative_density[-1] * (1.0 + 1e-7), "pressure") == pytest.approx(sigma)
+    with pytest.raises(ValueError, match="density"):
+        history.at(history.relative_density[-1] * 1.01, "pressure")
+    again = mdr_packing.PackingHistory.from_arrays(history.arrays())
+    np.testing.assert_array_equal(again.work, history.work)
