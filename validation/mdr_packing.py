@@ -173,23 +173,29 @@ class PackingRun:
 
     def input(self):
         """The LAMMPS input (text) for the data file ``data.packing``. Thermo rows (:data:`_THERMO`)
-        every :attr:`output_every` steps and at the first and last step of every run; per force density a
-        stop, a ``run 0`` and the contact dump ``pairs.<k>.txt``."""
-        model = self.model
+        every :attr:`output_every` steps and at the first and last step of every run; per force
+        density a stop, a ``run 0`` and the contact dump ``pairs.<k>.txt``."""
+        return "\n".join(self._setup_lines() + self._output_lines() + self._run_lines()) + "\n"
+
+    def _setup_lines(self):
+        """Box, atoms, MDR pair style, integration, dampers, time step."""
         skin = SKIN_FRACTION * 2.0 * float(np.mean(self.packing.radii))
         lines = [
             "# MDR on a periodic packing, written by validation.mdr_packing",
             "units si", "atom_style sphere 1", "atom_modify map array", "newton off", "comm_modify vel yes",
             "boundary p p p", "read_data data.packing",
             f"neighbor {skin:.17g} bin", "neigh_modify delay 0 every 1 check yes",
-            "pair_style granular", f"pair_coeff * * {model.coefficients()}",
+            "pair_style granular", f"pair_coeff * * {self.model.coefficients()}",
             "fix mdr_nve all nve/sphere",
         ]
         if self.background_damping > 0.0:
             lines.append(f"fix mdr_viscous all viscous {self.viscous_gamma:.17g}")
-        limit = PRESSURE_LIMIT * model.yield_stress
-        lines += [
-            f"timestep {self.dt:.17g}",
+        return lines + [f"timestep {self.dt:.17g}"]
+
+    def _output_lines(self):
+        """Computes, MDR's per-atom properties (after a ``run 0``), the divergence halt, thermo rows."""
+        limit = PRESSURE_LIMIT * self.model.yield_stress
+        return [
             "compute mdr_stress all pressure thermo_temp",
             "compute mdr_ke all ke",
             "compute mdr_contact_atom all contact/atom",
@@ -202,7 +208,7 @@ class PackingRun:
             "compute mdr_r0 all property/atom d_Ro",
             "compute mdr_psi all property/atom d_psi",
             "variable mdr_ratio atom radius/c_mdr_r0",
-            f"variable mdr_bulk atom c_mdr_psi<{model.psi_b:.17g}",
+            f"variable mdr_bulk atom c_mdr_psi<{self.model.psi_b:.17g}",
             "compute mdr_ratio_mean all reduce ave v_mdr_ratio",
             "compute mdr_psi_mean all reduce ave c_mdr_psi",
             "compute mdr_bulk_mean all reduce ave v_mdr_bulk",
@@ -210,9 +216,11 @@ class PackingRun:
             f"thermo_style custom {' '.join(_THERMO)}",
             "thermo_modify format float %.17g norm no lost error flush yes",
             f"thermo {self.output_every}",
-            f"fix mdr_deform all deform 1 {self._deform()} remap x",
         ]
-        done = 0
+
+    def _run_lines(self):
+        """The deformation and the runs: up to each force density, its contact dump, on to the target."""
+        lines, done = [f"fix mdr_deform all deform 1 {self._deform()} remap x"], 0
         for k, density in enumerate(self.force_densities):
             step = self.step_of(density)
             if step > done:
@@ -220,11 +228,10 @@ class PackingRun:
             done = max(done, step)
             lines += [f"dump mdr_pairs{k} all local 1 {_DUMP.format(k)} index c_mdr_pair_ids[1] "
                       "c_mdr_pair_ids[2] c_mdr_pairs[1] c_mdr_pairs[2]",
-                      "dump_modify mdr_pairs{0} format float %.17g".format(k),
-                      "run 0", f"undump mdr_pairs{k}"]
+                      f"dump_modify mdr_pairs{k} format float %.17g", "run 0", f"undump mdr_pairs{k}"]
         if self.steps > done:
             lines.append(f"run {self.steps - done}")
-        return "\n".join(lines) + "\n"
+        return lines
 
     def _deform(self):
         return " ".join(f"{axis} trate {-rate:.17g}" for axis, rate in zip("xyz", self.rates) if rate > 0.0)
