@@ -74,7 +74,7 @@ LAMMPS's MDR examples)."""
 BACKGROUND_DAMPING = 0.15
 """Default ζ_b of the ``fix viscous`` drag (γ = 2 ζ_b ω_ref m̄): without it MDR's kinetic energy
 jumps by 10⁵–10⁷ once particles enter its bulk regime (``docs/mdr_packing.md``)."""
-RATE = 10.0
+RATE = 5.0
 """Default true strain rate of each compressed axis [1/s] (``--rate-check`` prints what halving it changes)."""
 DT_FACTOR = 0.08
 """Time step Δt = DT_FACTOR √(m_min / (κ R_min)), κ = E / (3(1 − 2ν)): the conservative start of
