@@ -24,8 +24,9 @@ once particles enter MDR's bulk regime (ψ < ψ_b) the kinetic energy jumps by f
 orders of magnitude (to 10⁻²–10⁻¹ of the work done, particles at tens of m/s), with η_n0 = 0.5
 or 2 and with a time step four times smaller alike. So a ``fix viscous`` drag F = −γ v on every
 particle, rattlers included, is on by default: γ = 2 ζ_b ω_ref m̄ (:func:`reference_frequency`,
-ζ_b = :data:`BACKGROUND_DAMPING`). On the non-affine velocities of a quasi-static compression
-(~ rate × R) it is some 10⁻³ of a contact force. The history carries the kinetic energy and the
+ζ_b = :data:`BACKGROUND_DAMPING`). It resists the rearrangements in proportion to ζ_b × rate:
+at the default :data:`RATE` halving the rate changes the hydrostatic pressure by < 1 %, at twice
+that rate by 2–4 %. The history carries the kinetic energy and the
 work done on the cell, W = Σ_k ∫ σ_kk V dε_k, to show the run is quasi-static
 (:attr:`PackingHistory.kinetic_ratio`).
 
@@ -41,10 +42,10 @@ the LAMMPS version (as :mod:`validation.mdr`), written atomically. ``python -m
 validation.mdr_packing`` prints the table of a run and, with ``--rate-check``, what halving the
 rate changes.
 
-**Limits** (numbers in ``docs/mdr_packing.md``): on the 16-sphere packing of the MPFEM, halving
-the rate changes the hydrostatic pressure at D = 0.9 by 2–4 %, a rearrangement of the few
-particles by more at D ≈ 0.8, and the closed die past D ≈ 0.8 by far more: MDR's apparent radii
-run away there and the pressure first doubles, then collapses.
+**Limits** (numbers in ``docs/mdr_packing.md``): on the 16-sphere packing of the MPFEM the
+hydrostatic pressure converges with the rate (5 → 2.5 s⁻¹: < 0.2 % at D = 0.85–0.95, 1 % at
+D = 0.8), the closed die does not past D ≈ 0.8: MDR's apparent radii run away there and the
+pressure swings by tens of per cent, without any error to stop the run.
 """
 
 import argparse
