@@ -440,7 +440,7 @@ def compare(work_dir, figures_dir, data_dir=DATA_DIR, rerun=False, mdr=True, log
     histories, contacts, _ = run_laws(cases, work_dir, log)
     mdr_note = ""
     if mdr:
-        mdr_histories, mdr_contacts, mdr_note = mdr_runs(cases, Path(work_dir) / "mdr", log)
+        mdr_histories, mdr_contacts, mdr_note = mdr_runs(cases, log=log)  # cached for the machine
         for name in mdr_histories:
             histories[name].update(mdr_histories[name])
             contacts[name].update(mdr_contacts[name])
