@@ -98,6 +98,8 @@ def parser():
     cmd.add_argument("--inertial-number", type=float, default=1e-3)
     cmd.add_argument("--friction", type=float, default=0.0)
     cmd.add_argument("--local-damping", type=float, default=0.7)
+    cmd.add_argument("--state-interval", type=int, default=1,
+                     help="particle-state law: steps between full per-particle passes (1: every step)")
     cmd.add_argument("--hold", type=float, default=None, metavar="RATIO",
                      help="then hold until the unbalanced-force ratio is below RATIO")
     cmd.add_argument("--frames", type=int, default=0, help="a .vtu frame every FRAMES history rows")
@@ -131,6 +133,7 @@ def _compress(args):
                        hold_unbalanced_force_ratio=args.hold, frames=args.frames, resume=args.resume,
                        overwrite=args.overwrite, particle_density=args.particle_density,
                        friction=args.friction, local_damping=args.local_damping,
+                       state_interval=args.state_interval,
                        history_interval=args.history_interval, checkpoint_every=args.checkpoint_every)
     print(f"relative density {history['relative_density'][-1]:.4f}, pressure "
           f"{history['pressure'][-1]:.4g} Pa, coordination {history['coordination'][-1]:.2f}, "

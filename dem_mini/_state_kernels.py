@@ -16,6 +16,13 @@ So a step here is, after the drift of :mod:`dem_mini._step_kernels`,
    contact radius a = sqrt(A/pi)), plus the particle's bulk stiffness kappa A^2/V_p0 through it;
 3. damping and the second half kick, as for every law (``_step_kernels.kick``).
 
+**Multi-rate** (``state_interval`` k > 1): step 1 runs only every k steps (and on the first step
+after a list rebuild); each adjacency slot q keeps the side force F_q,ref, plane distance
+r_q,ref and a stiffness k_q of that pass, and in between the pair pass takes each side to
+first order, F_q = max(F_q,ref - k_q (r_q - r_q,ref), 0), from the pair's current distance
+(:func:`slot_force`, :func:`slot_stiffness`); the free radii, R_eq and areas stay those of the
+last full pass. k = 1 is the exact scheme above, bit for bit.
+
 The neighbour list is built with radii inflated by ``inflation`` (the free radius of a dense
 particle exceeds R_p0, so it reaches neighbours farther than R_i + R_j); :func:`advance` stops
 with ``WIDER_LIST`` when a particle's free radius nears its listed radius.
@@ -27,7 +34,7 @@ import numba
 import numpy as np
 
 from dem_contact import engine
-from densecontact.numba_options import NUMBA_OPTIONS, PARALLEL_OPTIONS
+from densecontact.numba_options import INLINE_OPTIONS, NUMBA_OPTIONS, PARALLEL_OPTIONS
 
 from . import _step_kernels as step
 from ._step_kernels import DT_TOO_LARGE, NON_FINITE, OK, REBUILD, STEP_TOO_LARGE
@@ -92,11 +99,12 @@ def _virial(forces, distances, count):
 @numba.njit(**PARALLEL_OPTIONS)
 def particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_open, lengths, adj_start, adj_other,
                   facet_slot, reference_slot, particle_blocks, refresh_cell, refresh_slope, max_planes, side_force,
-                  side_area):
-    """Step 1 of the module docstring: side forces and areas per adjacency slot, free radii, the
-    R_eq update. With ``refresh_cell`` the cells are rebuilt (their volumes, open flags, facet areas
-    and the plane distances they were built at); otherwise each volume is carried forward to first
-    order. Returns the largest free radius over its R_p0."""
+                  side_area, pass_distance, side_stiffness, stiffness_scale, bulk_scale):
+    """Step 1 of the module docstring: side forces, areas, plane distances and first-order
+    stiffnesses (:func:`slot_stiffness`) per adjacency slot, free radii, the R_eq update. With
+    ``refresh_cell`` the cells are rebuilt (their volumes, open flags, facet areas and the plane
+    distances they were built at); otherwise each volume is carried forward to first order.
+    Returns the largest free radius over its R_p0."""
     largest = 0.0
     for b in numba.prange(particle_blocks.shape[0] - 1):
         polygons, counts, scratch, bases, inner, areas, omegas, facets, strain = engine.particle_state_work(
@@ -128,6 +136,9 @@ def particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_
             for c in range(count):
                 side_force[first + c] = forces[c]
                 side_area[first + c] = areas[c]
+                pass_distance[first + c] = distances[c]
+                side_stiffness[first + c] = slot_stiffness(forces[c], areas[c], distances[c], r_i, stiffness_scale,
+                                                           bulk_scale)
             if refresh_slope and virial > 0.0:
                 shifted = req[i] * (1.0 + _SLOPE_STEP)
                 engine.particle_state_forces(params, table, normals, distances, count, r_i, shifted, radius_now,
@@ -141,9 +152,52 @@ def particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_
     return largest
 
 
+@numba.njit(**INLINE_OPTIONS)
+def slot_force(force, stiffness, distance, reference):
+    """Side force [N] of a slot between full passes: F_ref - k (r - r_ref), floored at 0.
+
+    ``force`` F_ref [N], ``stiffness`` k [N/m] and ``reference`` r_ref [m] are those of the last
+    full pass; ``distance`` r [m] is the current radical-plane distance (M-38). A side without
+    force at the pass stays without (the first-order model knows no new contact).
+    """
+    if force <= 0.0:
+        return 0.0
+    return max(force - stiffness * (distance - reference), 0.0)
+
+
+@numba.njit(**INLINE_OPTIONS)
+def slot_stiffness(force, area, distance, radius, stiffness_scale, bulk_scale):
+    """First-order stiffness -dF/dr [N/m] of one side: 2 pi r F / A, at most :func:`_side_stiffness`.
+
+    A contact of mean pressure p = F / A on the cap of a ball of fixed radius R has
+    A = pi (R^2 - r^2), so dF/dr = -2 pi r p at fixed p; capped by the side's elastic stiffness
+    2 E* a + kappa A^2 / V_p0, so that the time-step bookkeeping of :func:`_pair_rows` bounds it.
+    0 without force or area.
+    """
+    if force <= 0.0 or area <= 0.0:
+        return 0.0
+    return min(2.0 * math.pi * distance * force / area, _side_stiffness(area, radius, stiffness_scale, bulk_scale))
+
+
+@numba.njit(**INLINE_OPTIONS)
+def _slot_pair(d, r_i, r_j, q_i, q_j, side_force, side_stiffness, pass_distance):
+    """(F_n, dF_n/dd) of a pair at centre distance ``d`` from its two slots' first-order models."""
+    plane_i = engine.radical_plane_distance(d, r_i, r_j)
+    plane_j = engine.radical_plane_distance(d, r_j, r_i)
+    f_i = slot_force(side_force[q_i], side_stiffness[q_i], plane_i, pass_distance[q_i])
+    f_j = slot_force(side_force[q_j], side_stiffness[q_j], plane_j, pass_distance[q_j])
+    lever = 0.5 * (r_i * r_i - r_j * r_j) / (d * d)  # d r_i / dd = 1/2 - lever, d r_j / dd = 1/2 + lever
+    tangent = 0.5 * (side_stiffness[q_i] * abs(0.5 - lever) + side_stiffness[q_j] * abs(0.5 + lever))
+    return 0.5 * (f_i + f_j), tangent
+
+
 @numba.njit(**NUMBA_OPTIONS)
-def _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, side_area, stiffness_scale,
-               bulk_scale, lo, hi, contact_force, forces, stiffness):
+def _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, side_area, pass_distance,
+               side_stiffness, multirate, carried, stiffness_scale, bulk_scale, lo, hi, contact_force, forces,
+               stiffness):
+    """Rows lo..hi of step 2. With ``carried`` the sides come from :func:`_slot_pair`; with
+    ``multirate`` the stiffness of a contact is the larger of the two sides' in series and the
+    tangent of their first-order models (which the steps between full passes integrate)."""
     lx, ly, lz = lengths[0], lengths[1], lengths[2]
     for i in range(lo, hi):
         fx = fy = fz = 0.0
@@ -151,13 +205,24 @@ def _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, si
         sx, sy, sz = s[i, 0], s[i, 1], s[i, 2]
         for p in range(start[i], start[i + 1]):
             q_i, q_j = pair_slots[p, 0], pair_slots[p, 1]
-            f_n = 0.5 * (side_force[q_i] + side_force[q_j])
+            j = neighbours[p]
+            tangent = 0.0
+            if carried:
+                dx, dy, dz = step._separation_from(s, j, sx, sy, sz, lx, ly, lz)
+                d = max(math.sqrt(dx * dx + dy * dy + dz * dz), 1e-12 * (radius[i] + radius[j]))  # as _planes
+                f_n, tangent = _slot_pair(d, radius[i], radius[j], q_i, q_j, side_force, side_stiffness,
+                                          pass_distance)
+            else:
+                f_n = 0.5 * (side_force[q_i] + side_force[q_j])
             contact_force[p] = f_n
             if f_n <= 0.0:
                 continue
-            j = neighbours[p]
-            dx, dy, dz = step._separation_from(s, j, sx, sy, sz, lx, ly, lz)
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if not carried:
+                dx, dy, dz = step._separation_from(s, j, sx, sy, sz, lx, ly, lz)
+                d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                if multirate:
+                    tangent = _slot_pair(d, radius[i], radius[j], q_i, q_j, side_force, side_stiffness,
+                                         pass_distance)[1]
             gx, gy, gz = f_n * dx / d, f_n * dy / d, f_n * dz / d
             fx -= gx
             fy -= gy
@@ -168,6 +233,8 @@ def _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, si
             k_i = _side_stiffness(side_area[q_i], radius[i], stiffness_scale, bulk_scale)
             k_j = _side_stiffness(side_area[q_j], radius[j], stiffness_scale, bulk_scale)
             k_c = k_i * k_j / (k_i + k_j) if k_i > 0.0 and k_j > 0.0 else max(k_i, k_j)
+            if multirate:
+                k_c = max(k_c, tangent)
             k_sum += k_c
             stiffness[j] += k_c
         forces[i, 0] += fx
@@ -183,46 +250,60 @@ def _side_stiffness(area, radius, stiffness_scale, bulk_scale):
 
 
 @numba.njit(**PARALLEL_OPTIONS)
-def pair_pass(s, radius, lengths, start, neighbours, blocks, pair_slots, side_force, side_area, stiffness_scale,
-              bulk_scale, contact_force, force_parts, stiffness_parts):
-    """Step 2 of the module docstring, per row block into its own force and stiffness parts."""
+def pair_pass(s, radius, lengths, start, neighbours, blocks, pair_slots, side_force, side_area, pass_distance,
+              side_stiffness, multirate, carried, stiffness_scale, bulk_scale, contact_force, force_parts,
+              stiffness_parts):
+    """Step 2 of the module docstring, per row block into its own force and stiffness parts
+    (``multirate``, ``carried``: :func:`_pair_rows`)."""
     for b in numba.prange(blocks.shape[0] - 1):
-        _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, side_area, stiffness_scale,
-                   bulk_scale, blocks[b], blocks[b + 1], contact_force, force_parts[b], stiffness_parts[b])
+        _pair_rows(s, radius, lengths, start, neighbours, pair_slots, side_force, side_area, pass_distance,
+                   side_stiffness, multirate, carried, stiffness_scale, bulk_scale, blocks[b], blocks[b + 1],
+                   contact_force, force_parts[b], stiffness_parts[b])
 
 
 @numba.njit(**NUMBA_OPTIONS)
 def advance(n_steps, forces_pending, params, table, s, u, acc, radius, req, free, slope, cell_volume, cell_open,
             mass, lengths, rates, start, neighbours, blocks, adj_start, adj_other, pair_slots, facet_slot,
-            reference_slot, particle_blocks, max_planes, side_force, side_area, contact_force, stiffness_scale,
-            bulk_scale, local_damping, force, force_parts, stiffness_parts, s_build, lengths_build, skin,
-            list_reach, inflation, slope_interval, cell_interval, step_count, cell_fresh, dt, dt_max, dt_safety,
-            adaptive):
+            reference_slot, particle_blocks, max_planes, side_force, side_area, pass_distance, side_stiffness,
+            contact_force, stiffness_scale, bulk_scale, local_damping, force, force_parts, stiffness_parts, s_build,
+            lengths_build, skin, list_reach, inflation, state_interval, slope_interval, cell_interval, step_count,
+            cell_fresh, largest, dt, dt_max, dt_safety, adaptive):
     """:func:`dem_mini._step_kernels.advance` for the particle-state law (frictionless, no dashpot).
 
-    Cells are rebuilt every ``cell_interval`` steps and whenever ``cell_fresh`` is False (after a
-    list rebuild). Returns (steps, status, dt, elapsed, max_i K_i/m_i, largest free radius / R_p0);
-    the status ``WIDER_LIST`` asks for a list with a larger ``inflation``.
+    The per-particle pass runs on the steps that are multiples of ``state_interval`` and whenever
+    ``cell_fresh`` is False (after a list rebuild); the steps between carry the sides to first
+    order (module docstring). A pass rebuilds the cells on the first pass of every
+    ``cell_interval`` steps (step % cell_interval < state_interval: every ``cell_interval`` steps
+    for ``state_interval`` = 1, every pass once ``state_interval`` >= ``cell_interval``) and
+    whenever ``cell_fresh`` is False; the dS/dR_eq refresh likewise every ``slope_interval``
+    steps. ``largest`` is the largest free radius / R_p0 of the last pass. Returns (steps,
+    status, dt, elapsed, max_i K_i/m_i, largest free radius / R_p0); the status ``WIDER_LIST``
+    asks for a list with a larger ``inflation``.
     """
     steps = 0
     elapsed = 0.0
     max_km = 0.0
-    largest = 0.0
     pending = forces_pending
     max_step2 = (0.5 * skin) ** 2
     empty_vectors = np.zeros((0, 3))
     empty = np.zeros(0)
     empty_parts = np.zeros((force_parts.shape[0], 0, 3))
+    multirate = state_interval > 1
     while True:
         if pending:
-            refresh = (step_count + steps) % slope_interval == 0
-            rebuild_cells = not cell_fresh or (step_count + steps) % cell_interval == 0
-            cell_fresh = True
-            largest = particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_open, lengths,
-                                    adj_start, adj_other, facet_slot, reference_slot, particle_blocks,
-                                    rebuild_cells, refresh, max_planes, side_force, side_area)
-            pair_pass(s, radius, lengths, start, neighbours, blocks, pair_slots, side_force, side_area,
-                      stiffness_scale, bulk_scale, contact_force, force_parts, stiffness_parts)
+            now = step_count + steps
+            full = not cell_fresh or now % state_interval == 0
+            if full:
+                refresh = now % slope_interval < state_interval
+                rebuild_cells = not cell_fresh or now % cell_interval < state_interval
+                cell_fresh = True
+                largest = particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_open, lengths,
+                                        adj_start, adj_other, facet_slot, reference_slot, particle_blocks,
+                                        rebuild_cells, refresh, max_planes, side_force, side_area, pass_distance,
+                                        side_stiffness, stiffness_scale, bulk_scale)
+            pair_pass(s, radius, lengths, start, neighbours, blocks, pair_slots, side_force, side_area, pass_distance,
+                      side_stiffness, multirate, not full, stiffness_scale, bulk_scale, contact_force, force_parts,
+                      stiffness_parts)
             max_km, bad = step.kick(u, acc, force, force_parts, stiffness_parts, mass, empty_vectors, empty_vectors,
                                     empty_vectors, empty_parts, empty, local_damping, dt, steps == n_steps)
             pending = False

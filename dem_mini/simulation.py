@@ -36,6 +36,8 @@ SLOPE_INTERVAL = 10
 """Particle-state law: steps between the finite-difference refreshes of dS/dR_eq (M-36)."""
 CELL_INTERVAL = 10
 """Particle-state law: steps between rebuilds of the particles' cells (carried to first order between)."""
+STATE_INTERVAL = 1
+"""Particle-state law: default steps between full per-particle passes (``state_interval``)."""
 _COINCIDENT = 1e-6
 """Centres closer than this fraction of R_i + R_j are refused: the contact normal is undefined."""
 _LAW_ATTRIBUTES = ("law_id", "params", "table", "has_history", "uses_equivalent_radius", "radius",
@@ -100,11 +102,15 @@ class Simulation:
         Adaptive dt as a fraction of the Gershgorin stability bound ``sqrt(2 m_i / K_i)``, in (0, 1].
     skin_fraction : float
         Verlet skin as a fraction of the mean diameter, in (0, 1].
+    state_interval : int
+        Particle-state law only: steps between full per-particle passes, >= 1 (default
+        :data:`STATE_INTERVAL`); between them each contact side is carried to first order
+        (:mod:`dem_mini._state_kernels`, docs/dem.md §3.7). 1 is the exact per-step scheme.
     """
 
     def __init__(self, packing, law, *, particle_density=1000.0, local_damping=0.7,
                  viscous_damping=0.0, friction=0.0, tangential_ratio=0.8, dt=None,
-                 dt_safety=0.5, skin_fraction=0.1):
+                 dt_safety=0.5, skin_fraction=0.1, state_interval=STATE_INTERVAL):
         if not isinstance(packing, Packing):
             raise ValueError(f"packing must be a dem_mini.Packing, got {type(packing).__name__}")
         check_law(law)
@@ -114,6 +120,7 @@ class Simulation:
             raise ValueError("friction and viscous_damping must be 0 with the particle-state law "
                              f"(frictionless, Cundall damping only), got {friction!r} and {viscous_damping!r}")
         self.inflation = INITIAL_INFLATION if self.particle_state else 1.0
+        self.largest_free_ratio = 0.0
         self.settings = {
             "particle_density": checks.positive("particle_density", particle_density),
             "local_damping": checks.in_range("local_damping", local_damping, 0.0, 1.0, low_open=False),
@@ -123,7 +130,11 @@ class Simulation:
             "dt": None if dt is None else checks.positive("dt", dt),
             "dt_safety": checks.in_range("dt_safety", dt_safety, 0.0, 1.0, high_open=False),
             "skin_fraction": checks.in_range("skin_fraction", skin_fraction, 0.0, 1.0, high_open=False),
+            "state_interval": checks.integer("state_interval", state_interval, low=1),
         }
+        if self.settings["state_interval"] > 1 and not self.particle_state:
+            raise ValueError(f"state_interval must be 1 for the law {law.name!r}: it applies to the "
+                             f"particle-state law only, got {state_interval!r}")
         self.initial_lengths = packing.lengths.copy()
         self.lengths = packing.lengths.copy()
         self.rates = np.zeros(3)
@@ -300,6 +311,8 @@ class Simulation:
         self.particle_blocks = np.linspace(0, self.n, n_blocks + 1).round().astype(np.int64)
         self.side_force = np.zeros(self.adj_other.shape[0])
         self.side_area = np.zeros(self.adj_other.shape[0])
+        self.pass_distance = np.zeros(self.adj_other.shape[0])
+        self.side_stiffness = np.zeros(self.adj_other.shape[0])
         self.facet_slot = np.zeros(self.adj_other.shape[0])
         self.reference_slot = np.zeros(self.adj_other.shape[0])
         self.cell_fresh = False
@@ -356,9 +369,10 @@ class Simulation:
             self.slope, self.cell_volume, self.cell_open, self.mass, self.lengths, self.rates, self.start,
             self.neighbours, self.blocks, self.adj_start, self.adj_other, self.pair_slots, self.facet_slot,
             self.reference_slot, self.particle_blocks, self.max_planes, self.side_force, self.side_area,
-            self.contact_force, 2.0 * law.E / (1.0 - law.nu**2), law.bulk_modulus, cfg["local_damping"], self.force,
-            self.force_parts, self.stiffness_parts, self.s_build, self.lengths_build, self.skin, self.list_reach,
-            self.inflation, SLOPE_INTERVAL, CELL_INTERVAL, self.step, self.cell_fresh, self.dt, self.dt_max,
+            self.pass_distance, self.side_stiffness, self.contact_force, 2.0 * law.E / (1.0 - law.nu**2),
+            law.bulk_modulus, cfg["local_damping"], self.force, self.force_parts, self.stiffness_parts, self.s_build,
+            self.lengths_build, self.skin, self.list_reach, self.inflation, cfg["state_interval"], SLOPE_INTERVAL,
+            CELL_INTERVAL, self.step, self.cell_fresh, self.largest_free_ratio, self.dt, self.dt_max,
             cfg["dt_safety"], cfg["dt"] is None)
         self.cell_fresh = True
         self.step += steps
