@@ -27,7 +27,9 @@ MATERIAL = {"E": 10e9, "nu": 0.3, "yield_stress": 200e6, "radius": RADIUS}
 STEPS = 120
 TOLERANCE = {"pressure": 0.01, "positions": 0.2}
 """k = 5 and 10 against k = 1 after :data:`STEPS` steps of the scene: relative pressure difference,
-and the largest position difference over the mean radius."""
+and the largest position difference (nearest image) over the mean radius. Measured: 2.9e-3 and
+0.080 (k = 5), 3.5e-3 and 0.106 (k = 10); the scene is a transient (8 list rebuilds in 120
+steps), whose trajectories part quickly."""
 
 
 def scene(state_interval=None, steps=STEPS):
@@ -118,7 +120,10 @@ def test_slot_stiffness_equals_its_numpy_twin(exact):
 def test_carried_pair_forces_equal_the_numpy_twin():
     from dem_mini import _state_kernels
 
-    sim = scene(10, steps=STEPS + 3)  # three steps after the pass at step 120: carried forces
+    sim = scene(10, steps=100)  # a full pass at step 100
+    rebuilds = sim.rebuilds
+    sim.advance(3)
+    assert sim.rebuilds == rebuilds  # no list rebuild, so no pass since step 100: the forces are carried
     law = sim.law
     before = sim.contact_force.copy()
     force_parts, stiffness_parts = np.zeros_like(sim.force_parts), np.zeros_like(sim.stiffness_parts)
@@ -135,7 +140,7 @@ def test_carried_pair_forces_equal_the_numpy_twin():
     assert np.max(moved) > 1e-6 * RADIUS  # the planes moved since the pass: the model was exercised
 
 
-@pytest.mark.parametrize("value", [0, -3, 2.5, True, "5"])
+@pytest.mark.parametrize("value", [0, -3, 21, 2.5, True, "5"])
 def test_bad_state_interval_is_refused(value):
     packing = random_packing(n=20, radius=RADIUS, density=0.5, seed=1)
     with pytest.raises(ValueError, match="state_interval"):

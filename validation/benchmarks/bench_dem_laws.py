@@ -73,10 +73,11 @@ def common_time_step(packing, all_laws):
                for law in all_laws.values())
 
 
-def warmed(packing, law, threads, dt):
-    """A simulation of ``packing`` on ``threads`` threads after 20 warm-up steps."""
+def warmed(packing, law, threads, dt, **settings):
+    """A simulation of ``packing`` on ``threads`` threads after 20 warm-up steps (``settings``: more
+    :class:`dem_mini.Simulation` settings, e.g. ``state_interval``)."""
     numba.set_num_threads(threads)
-    sim = Simulation(packing, law, particle_density=PARTICLE_DENSITY, local_damping=DAMPING, dt=dt)
+    sim = Simulation(packing, law, particle_density=PARTICLE_DENSITY, local_damping=DAMPING, dt=dt, **settings)
     sim.advance(20)
     return sim
 
@@ -155,12 +156,15 @@ def phase_profile(packing, law, dt, repeats=50):
     phases["kick + drift"] = _timed(lambda: _step_kernels.kick_drift(s, u, acc, empty, empty, sim.lengths,
                                                                      sim.s_build, 0.0), repeats)
     if sim.particle_state:
+        stiffness_scale = 2.0 * law.E / (1.0 - law.nu**2)
+
         def particle(refresh_cell, refresh_slope):
             return lambda: _state_kernels.particle_pass(
                 law.params, law.table, s, sim.radius, sim.req.copy(), sim.free.copy(), sim.slope.copy(),
                 sim.cell_volume.copy(), sim.cell_open.copy(), sim.lengths, sim.adj_start, sim.adj_other,
                 sim.facet_slot.copy(), sim.reference_slot.copy(), sim.particle_blocks, refresh_cell,
-                refresh_slope, sim.max_planes, sim.side_force, sim.side_area)
+                refresh_slope, sim.max_planes, sim.side_force, sim.side_area, sim.pass_distance,
+                sim.side_stiffness, stiffness_scale, law.bulk_modulus)
         copies = _timed(lambda: (sim.req.copy(), sim.free.copy(), sim.slope.copy(), sim.cell_volume.copy(),
                                  sim.cell_open.copy(), sim.facet_slot.copy(), sim.reference_slot.copy()), repeats)
         plain = _timed(particle(False, False), repeats // 5) - copies
@@ -170,10 +174,15 @@ def phase_profile(packing, law, dt, repeats=50):
         phases["per-particle pass (forces, free radius, R_eq)"] = plain
         phases[f"  + cell rebuild (every {CELL_INTERVAL} steps, amortised)"] = (cells - plain) / CELL_INTERVAL
         phases[f"  + dS/dR_eq refresh (every {SLOPE_INTERVAL} steps, amortised)"] = (slopes - plain) / SLOPE_INTERVAL
-        phases["pair pass (mean of sides, stiffness)"] = _timed(lambda: _state_kernels.pair_pass(
-            s, sim.radius, sim.lengths, sim.start, sim.neighbours, sim.blocks, sim.pair_slots, sim.side_force,
-            sim.side_area, 2.0 * law.E / (1.0 - law.nu**2), law.bulk_modulus, sim.contact_force, sim.force_parts,
-            sim.stiffness_parts), repeats)
+
+        def pair(carried):
+            return lambda: _state_kernels.pair_pass(
+                s, sim.radius, sim.lengths, sim.start, sim.neighbours, sim.blocks, sim.pair_slots, sim.side_force,
+                sim.side_area, sim.pass_distance, sim.side_stiffness, carried, carried, stiffness_scale,
+                law.bulk_modulus, sim.contact_force, sim.force_parts, sim.stiffness_parts)
+        phases["pair pass (mean of sides, stiffness)"] = _timed(pair(False), repeats)
+        phases["pair pass between full passes (state_interval > 1: sides carried to first order)"] = _timed(
+            pair(True), repeats)
     else:
         req = sim.req.copy()
         history = sim.history.copy()

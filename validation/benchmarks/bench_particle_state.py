@@ -6,7 +6,10 @@ adaptive one of its laws). Figures are CPU time of the stepping thread (``time.t
 that time spent descheduled on a busy machine does not count; each round times both laws once
 (interleaved), and the table gives medians over ``--rounds`` rounds.
 
-1. the step of each law and their ratio;
+1. the step of each law and their ratio, the particle-state law at every ``--intervals`` value of
+   ``state_interval`` (the full per-particle pass every k steps, the sides carried to first order
+   between; 1 is the exact scheme; a tree whose Simulation has no ``state_interval`` times 1 only),
+   each run over :data:`STATE_STEPS` steps (a multiple of every interval timed);
 2. ``--phases``: the per-particle pass taken apart on the state after the warm-up, each stage
    run over every particle on its own (the planes and the cell volume carried forward; then
    + the contact facets; + one clipped volume at the previous free radius, or instead the free
@@ -21,9 +24,11 @@ Run::
 
     python -m validation.benchmarks.bench_particle_state --workdir runs/bench_dem_laws --phases \\
         --compare base=runs/base branch=.
+    python -m validation.benchmarks.bench_particle_state --workdir runs/bench_dem_laws --intervals 1,5,10,20
 """
 
 import argparse
+import inspect
 import json
 import math
 import os
@@ -38,11 +43,13 @@ import numpy as np
 from dem_contact import _cell_kernels as cell
 from dem_contact import _particle_state_kernels as kernels
 from dem_contact import engine
-from dem_mini import _state_kernels
+from dem_mini import Simulation, _state_kernels
 
 from . import bench_dem_laws
 
-STEPS = {"Hertz": 300, "particle state": 30}
+HERTZ_STEPS = 300
+STATE_STEPS = 60
+"""Timed steps of the particle-state law: a multiple of every interval timed by default (1, 5, 10, 20)."""
 STAGES = ("planes, carried cell volume", "+ contact facets", "+ one clipped volume", "+ free radius (Newton)",
           "+ strain fit", "+ Gurson point", "whole force kernel")
 
@@ -53,9 +60,9 @@ def the_laws():
     return {name: every[name] for name in ("Hertz", "particle state")}
 
 
-def step_cost(packing, law, dt, steps):
+def step_cost(packing, law, dt, steps, **settings):
     """CPU microseconds per particle-step of ``steps`` steps after 20 warm-up steps, 1 thread."""
-    sim = bench_dem_laws.warmed(packing, law, 1, dt)
+    sim = bench_dem_laws.warmed(packing, law, 1, dt, **settings)
     start = time.thread_time()
     sim.advance(steps)
     return (time.thread_time() - start) / steps / packing.n * 1e6
@@ -105,13 +112,17 @@ def phases(packing, law, dt, rounds):
     fixed = (law.params, law.table, sim.s, sim.radius, sim.req, sim.free, sim.cell_volume, sim.cell_open,
              sim.lengths, sim.adj_start, sim.adj_other, sim.facet_slot, sim.reference_slot, sim.max_planes)
 
+    # the slot arrays of the multi-rate pass, in a tree that has them
+    slots = ((sim.pass_distance, sim.side_stiffness, 2.0 * law.E / (1.0 - law.nu**2), law.bulk_modulus)
+             if hasattr(sim, "side_stiffness") else ())
+
     def timed_pass(refresh_cell, refresh_slope):
         copies = (sim.req.copy(), sim.free.copy(), sim.slope.copy(), sim.cell_volume.copy(), sim.cell_open.copy())
         start = time.thread_time()
         _state_kernels.particle_pass(law.params, law.table, sim.s, sim.radius, *copies, sim.lengths, sim.adj_start,
                                      sim.adj_other, sim.facet_slot.copy(), sim.reference_slot.copy(),
                                      sim.particle_blocks, refresh_cell, refresh_slope, sim.max_planes,
-                                     sim.side_force.copy(), sim.side_area.copy())
+                                     sim.side_force.copy(), sim.side_area.copy(), *slots)
         return (time.thread_time() - start) / sim.n * 1e6
 
     for stage in range(len(STAGES)):
@@ -128,16 +139,34 @@ def phases(packing, law, dt, rounds):
     return {name: float(np.median(values)) for name, values in samples.items()}
 
 
+def cases(intervals):
+    """Timed cases: name -> (law name, steps, Simulation settings); Hertz first, then the
+    particle-state law at each of ``intervals`` (only 1 if this tree's Simulation has no
+    ``state_interval``)."""
+    if "state_interval" not in inspect.signature(Simulation).parameters:
+        return {"Hertz": ("Hertz", HERTZ_STEPS, {}), "particle state": ("particle state", STATE_STEPS, {})}
+    timed = {"Hertz": ("Hertz", HERTZ_STEPS, {})}
+    for k in intervals:
+        timed[state_case(k)] = ("particle state", STATE_STEPS, {"state_interval": k})
+    return timed
+
+
+def state_case(interval):
+    """The name of the particle-state case at ``state_interval`` = ``interval``."""
+    return "particle state" if interval == 1 else f"particle state, state_interval {interval}"
+
+
 def worker(options):
     """Parts 1-2 in this process: a JSON line of per-round step costs and the phase medians."""
     numba.set_num_threads(1)
     packing = bench_dem_laws.dense_packing(options.n, Path(options.workdir))
     laws = the_laws()
     dt = bench_dem_laws.common_time_step(packing, bench_dem_laws.laws())  # bench_dem_laws' time step
-    costs = {name: [] for name in laws}
+    timed = cases(options.intervals)
+    costs = {name: [] for name in timed}
     for _ in range(options.rounds):
-        for name, law in laws.items():
-            costs[name].append(step_cost(packing, law, dt, STEPS[name]))
+        for name, (law_name, steps, settings) in timed.items():
+            costs[name].append(step_cost(packing, laws[law_name], dt, steps, **settings))
     result = {"costs": costs, "dt": dt}
     if options.phases:
         result["phases"] = phases(packing, laws["particle state"], dt, options.rounds)
@@ -146,13 +175,15 @@ def worker(options):
 
 def print_tables(results):
     """The step table (and the phase table) of ``results``, tree name -> list of worker results."""
-    print("| tree | Hertz step [us/particle] | particle-state step [us/particle] | ratio | rounds |")
-    print("|---|---|---|---|---|")
+    print("| tree | case | step [us/particle] (min-max) | / Hertz step | / exact particle-state step | rounds |")
+    print("|---|---|---|---|---|---|")
     for tree, runs in results.items():
-        hertz = [value for run in runs for value in run["costs"]["Hertz"]]
-        state = [value for run in runs for value in run["costs"]["particle state"]]
-        print(f"| {tree} | {np.median(hertz):.3f} ({min(hertz):.3f}-{max(hertz):.3f}) | {np.median(state):.2f} "
-              f"({min(state):.2f}-{max(state):.2f}) | {np.median(state) / np.median(hertz):.0f}x | {len(hertz)} |")
+        samples = {name: [value for run in runs for value in run["costs"][name]] for name in runs[0]["costs"]}
+        hertz, exact = np.median(samples["Hertz"]), np.median(samples.get("particle state", [math.nan]))
+        for name, values in samples.items():
+            median = np.median(values)
+            print(f"| {tree} | {name} | {median:.3f} ({min(values):.3f}-{max(values):.3f}) | {median / hertz:.1f}x | "
+                  f"{median / exact:.3f} | {len(values)} |")
     if all("phases" in run for runs in results.values() for run in runs):
         print()
         print("Per-particle pass, CPU microseconds per particle (medians over the runs' medians):")
@@ -170,6 +201,8 @@ def main(argv=None):
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (per tree and invocation)")
     parser.add_argument("--workdir", default="runs/bench_dem_laws", help="packing cache (bench_dem_laws')")
     parser.add_argument("--phases", action="store_true", help="take the per-particle pass apart")
+    parser.add_argument("--intervals", default=[1], type=lambda text: [int(k) for k in text.split(",")],
+                        help="comma-separated state_interval values of the particle-state law (1)")
     parser.add_argument("--compare", nargs="*", default=[], help="NAME=PATH source trees, alternated")
     parser.add_argument("--invocations", type=int, default=3, help="subprocesses per tree with --compare")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
@@ -187,7 +220,8 @@ def main(argv=None):
     for _ in range(options.invocations):
         for name, path in trees.items():
             command = [sys.executable, "-m", "validation.benchmarks.bench_particle_state", "--worker", "--n",
-                       str(options.n), "--rounds", str(options.rounds), "--workdir", workdir]
+                       str(options.n), "--rounds", str(options.rounds), "--workdir", workdir, "--intervals",
+                       ",".join(str(k) for k in options.intervals)]
             command += ["--phases"] if options.phases else []
             root = str(Path(path).resolve())
             python_path = os.pathsep.join((root, str(Path(__file__).resolve().parents[2])))  # this module if not in root
