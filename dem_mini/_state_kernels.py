@@ -272,13 +272,13 @@ def advance(n_steps, forces_pending, params, table, s, u, acc, radius, req, free
 
     The per-particle pass runs on the steps that are multiples of ``state_interval`` and whenever
     ``cell_fresh`` is False (after a list rebuild); the steps between carry the sides to first
-    order (module docstring). ``cell_interval`` and ``slope_interval`` count those passes: the
-    cells are rebuilt on the passes of the steps that are multiples of ``state_interval *
-    cell_interval`` (and whenever ``cell_fresh`` is False), dS/dR_eq is refreshed on those of
-    multiples of ``state_interval * slope_interval`` (with ``state_interval`` = 1: every
-    ``cell_interval`` and ``slope_interval`` steps). ``largest`` is the largest free radius / R_p0
-    of the last pass. Returns (steps, status, dt, elapsed, max_i K_i/m_i, largest free radius /
-    R_p0); the status ``WIDER_LIST`` asks for a list with a larger ``inflation``.
+    order (module docstring). A pass rebuilds the cells on the first pass of every
+    ``cell_interval`` steps (step % cell_interval < state_interval: every ``cell_interval`` steps
+    for ``state_interval`` = 1, every pass once ``state_interval`` >= ``cell_interval``) and
+    whenever ``cell_fresh`` is False; the dS/dR_eq refresh likewise every ``slope_interval``
+    steps. ``largest`` is the largest free radius / R_p0 of the last pass. Returns (steps,
+    status, dt, elapsed, max_i K_i/m_i, largest free radius / R_p0); the status ``WIDER_LIST``
+    asks for a list with a larger ``inflation``.
     """
     steps = 0
     elapsed = 0.0
@@ -294,9 +294,8 @@ def advance(n_steps, forces_pending, params, table, s, u, acc, radius, req, free
             now = step_count + steps
             full = not cell_fresh or now % state_interval == 0
             if full:
-                passes = now // state_interval
-                refresh = passes % slope_interval == 0
-                rebuild_cells = not cell_fresh or passes % cell_interval == 0
+                refresh = now % slope_interval < state_interval
+                rebuild_cells = not cell_fresh or now % cell_interval < state_interval
                 cell_fresh = True
                 largest = particle_pass(params, table, s, radius, req, free, slope, cell_volume, cell_open, lengths,
                                         adj_start, adj_other, facet_slot, reference_slot, particle_blocks,

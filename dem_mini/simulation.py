@@ -33,14 +33,11 @@ INITIAL_INFLATION = 1.05
 as the particle densifies) and widens by :data:`INFLATION_GROWTH` when a free radius nears it."""
 INFLATION_GROWTH = 1.08
 SLOPE_INTERVAL = 10
-"""Particle-state law: per-particle passes between the finite-difference refreshes of dS/dR_eq (M-36)."""
+"""Particle-state law: steps between the finite-difference refreshes of dS/dR_eq (M-36)."""
 CELL_INTERVAL = 10
-"""Particle-state law: per-particle passes between rebuilds of the particles' cells (carried to first
-order between); with ``state_interval`` 1 a pass is a step."""
+"""Particle-state law: steps between rebuilds of the particles' cells (carried to first order between)."""
 STATE_INTERVAL = 1
 """Particle-state law: default steps between full per-particle passes (``state_interval``)."""
-MAX_STATE_INTERVAL = 20
-"""The largest ``state_interval`` accepted (the largest measured: docs/dem.md §3.7)."""
 _COINCIDENT = 1e-6
 """Centres closer than this fraction of R_i + R_j are refused: the contact normal is undefined."""
 _LAW_ATTRIBUTES = ("law_id", "params", "table", "has_history", "uses_equivalent_radius", "radius",
@@ -106,11 +103,9 @@ class Simulation:
     skin_fraction : float
         Verlet skin as a fraction of the mean diameter, in (0, 1].
     state_interval : int
-        Particle-state law only: steps between full per-particle passes, in [1,
-        :data:`MAX_STATE_INTERVAL`] (default :data:`STATE_INTERVAL`); between them each contact
-        side is carried to first order (:mod:`dem_mini._state_kernels`, docs/dem.md §3.7), and the
-        cell rebuilds and dS/dR_eq refreshes come every :data:`CELL_INTERVAL` and
-        :data:`SLOPE_INTERVAL` passes. 1 is the exact per-step scheme; other laws take only 1.
+        Particle-state law only: steps between full per-particle passes, >= 1 (default
+        :data:`STATE_INTERVAL`); between them each contact side is carried to first order
+        (:mod:`dem_mini._state_kernels`, docs/dem.md §3.7). 1 is the exact per-step scheme.
     """
 
     def __init__(self, packing, law, *, particle_density=1000.0, local_damping=0.7,
@@ -135,7 +130,7 @@ class Simulation:
             "dt": None if dt is None else checks.positive("dt", dt),
             "dt_safety": checks.in_range("dt_safety", dt_safety, 0.0, 1.0, high_open=False),
             "skin_fraction": checks.in_range("skin_fraction", skin_fraction, 0.0, 1.0, high_open=False),
-            "state_interval": checks.integer("state_interval", state_interval, low=1, high=MAX_STATE_INTERVAL),
+            "state_interval": checks.integer("state_interval", state_interval, low=1),
         }
         if self.settings["state_interval"] > 1 and not self.particle_state:
             raise ValueError(f"state_interval must be 1 for the law {law.name!r}: it applies to the "

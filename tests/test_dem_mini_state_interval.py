@@ -140,7 +140,7 @@ def test_carried_pair_forces_equal_the_numpy_twin():
     assert np.max(moved) > 1e-6 * RADIUS  # the planes moved since the pass: the model was exercised
 
 
-@pytest.mark.parametrize("value", [0, -3, 21, 2.5, True, "5"])
+@pytest.mark.parametrize("value", [0, -3, 2.5, True, "5"])
 def test_bad_state_interval_is_refused(value):
     packing = random_packing(n=20, radius=RADIUS, density=0.5, seed=1)
     with pytest.raises(ValueError, match="state_interval"):

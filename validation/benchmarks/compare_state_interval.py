@@ -31,9 +31,12 @@ def history(run):
 
 
 def deviation(reference, other, window):
-    """(largest |P/P_ref - 1|, the D where it lies, mean |P/P_ref - 1|) over the reference's rows in ``window``."""
+    """(largest |P/P_ref - 1|, the D where it lies, mean |P/P_ref - 1|) over the reference's rows in
+    ``window`` that ``other`` reached (NaN if none: a run still going)."""
     density, pressure = reference["relative_density"], reference["pressure"]
     inside = (density >= window[0]) & (density <= window[1]) & (density <= other["relative_density"].max())
+    if not inside.any():
+        return float("nan"), float("nan"), float("nan")
     interpolated = np.interp(density[inside], other["relative_density"], other["pressure"])
     relative = np.abs(interpolated / pressure[inside] - 1.0)
     k = int(np.argmax(relative))
