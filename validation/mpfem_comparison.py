@@ -110,23 +110,26 @@ def load_cases(data_dir=DATA_DIR):
     return {name: case for name, case in cases.items() if case is not None}
 
 
-def write_dataset(run_dirs, data_dir=DATA_DIR, commands=None):
-    """Copy the files of finished FEM run directories (dict case → directory) into the dataset
-    and write ``index.csv`` (case, mesh level, steps, wall time, warnings, command)."""
+def write_dataset(run_dirs, data_dir=DATA_DIR, commands=None, stopped=()):
+    """Copy the files of FEM run directories (dict case → directory) into the dataset and write
+    ``index.csv`` (case, mesh level, steps, final D, status, wall time, warnings, command). Every
+    run must have finished, but those of the cases in ``stopped``, which stopped early with an
+    error (their history up to that point is kept, their status says why)."""
     data_dir = Path(data_dir)
     rows = []
     for name, directory in run_dirs.items():
         directory = Path(directory)
         outcome = json.loads((directory / "outcome.json").read_text())
-        if outcome["status"] != "finished":
+        if outcome["status"] != "finished" and name not in stopped:
             raise ValueError(f"{directory} is not a finished run (status {outcome['status']!r})")
         target = data_dir / name
         target.mkdir(parents=True, exist_ok=True)
         for file in FILES:
             shutil.copyfile(directory / file, target / file)
         n = io.read_run_json(directory)["parameters"]["mesh"]["n"]
-        rows.append({"case": name, "n": n, "steps": outcome["steps"],
-                     "wall_time_s": f"{outcome['wall_time_seconds']:.0f}",
+        final = io.read_history(directory)["relative_density"][-1]
+        rows.append({"case": name, "n": n, "steps": outcome["steps"], "final_density": f"{final:.4f}",
+                     "status": outcome["status"], "wall_time_s": f"{outcome['wall_time_seconds']:.0f}",
                      "warnings": "; ".join(outcome["warnings"]), "command": (commands or {}).get(name, "")})
     with open(data_dir / "index.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
@@ -261,6 +264,8 @@ def force_rows(cases, contact_sets):
         n_fem = len(case.radii)
         for label, per_stage in contact_sets.get(name, {}).items():
             for density, contacts in zip(FORCE_DENSITIES, per_stage):
+                if density > case.history["relative_density"][-1] + 2e-3:  # a run that stopped early
+                    continue
                 fem = force_summary(fem_contact_forces(case, density), n_fem)
                 dem = force_summary(contacts["force"], int(contacts["particles"]))
                 rows.append({"case": name, "law": label, "density": density, "fem_z": fem[0], "fem_mean": fem[1],
@@ -404,11 +409,11 @@ def quality_note(cases):
     parts = []
     for name, case in cases.items():
         h = case.history
-        parts.append(f"{name}: hourglass share {h['hourglass_to_internal'][-1]:.1%}, energy-balance error "
+        parts.append(f"{name} (D = {h['relative_density'][-1]:.3f}): hourglass share {h['hourglass_to_internal'][-1]:.1%}, energy-balance error "
                      f"{h['energy_balance_error'][-1]:+.1%}, contact virial against element stress "
                      f"{mean_stress(h) [-1] / ((h['element_stress_xx'] + h['element_stress_yy'] + h['element_stress_zz'])[-1] / 3) - 1:+.1%}, "
                      f"largest penetration {h['max_penetration'].max() / np.mean(case.radii):.2%} R")
-    return "FEM quality at D = 0.95: " + "; ".join(parts) + "."
+    return "FEM quality at the end of each run: " + "; ".join(parts) + "."
 
 
 def rerun_dataset(work_dir, data_dir=DATA_DIR, log=print):

@@ -199,37 +199,35 @@ MPFEM_RUNS = Path("runs") / "mpfem"
 MPFEM_OPTIONS = "--to-density 0.95 --nu 0.3 --yield-stress 100e6 --outputs 50"
 
 
-def mpfem_command(seed, path, n=6, periods=50, penalty=1):
+def mpfem_command(seed, path, n=6, periods=50):
     """The command of one MPFEM run and its directory (under ``runs/mpfem``)."""
-    out = MPFEM_RUNS / (f"s{seed}_{path}_n{n}_T{periods}" + (f"_p{penalty:g}" if penalty != 1 else ""))
+    out = MPFEM_RUNS / f"s{seed}_{path}_n{n}_T{periods}"
     return (f"python -m fem_reference packing --n-particles 16 --seed {seed} --path {path} {MPFEM_OPTIONS} "
-            f"--n {n} --loading-periods {periods}" + (f" --penalty {penalty:g}" if penalty != 1 else "")
-            + f" --out {out.as_posix()}"), out
+            f"--n {n} --loading-periods {periods} --out {out.as_posix()}"), out
 
 
 def mpfem_table():
     """The dataset's runs (two seeds × two paths at n = 6, 50 T₁; seed 2 hydrostatic also at n = 4
     over 50 and 100 T₁ for the mesh and rate checks); writes the dataset once all have finished.
-    Seed 6's closed die runs at penalty α = 2: at α = 1 a surface node passed the search depth at
-    D = 0.929 (``DivergenceError``)."""
+    Seed 6's closed die stopped at D = 0.929 (a surface node passed the contact search depth,
+    ``DivergenceError``); at penalty α = 2 and 4 it stopped earlier (D = 0.919, 0.909), so the
+    dataset keeps the α = 1 run as a stopped case."""
     from validation import mpfem_comparison as mc
 
-    penalty = {(6, "closed_die"): 2}
-    runs = {f"s{seed}_{path}": mpfem_command(seed, path, penalty=penalty.get((seed, path), 1))
-            for seed in (2, 6) for path in ("hydrostatic", "closed_die")}
+    runs = {f"s{seed}_{path}": mpfem_command(seed, path) for seed in (2, 6) for path in ("hydrostatic", "closed_die")}
     checks = {"convergence.csv": (mpfem_command(2, "hydrostatic", n=4), runs["s2_hydrostatic"]),
               "rate.csv": (mpfem_command(2, "hydrostatic", n=4, periods=100), mpfem_command(2, "hydrostatic", n=4))}
     print("\nMPFEM dataset runs:")
     for command, _ in [*runs.values(), *(c[0] for c in checks.values())]:
         print(f"  {command}")
     finished = [out for _, out in [*runs.values(), *(c[0] for c in checks.values())]
-                if (out / "outcome.json").exists()]
+                if (out / "outcome.json").exists()]  # finished, or (s6 closed die) stopped
     if len(finished) < len(runs) + len(checks):
         print(f"{len(finished)} of {len(runs) + len(checks)} runs finished: the dataset is not written")
         return
     mc.DATA_DIR.mkdir(parents=True, exist_ok=True)
     mc.write_dataset({name: out for name, (_, out) in runs.items()},
-                     commands={name: command for name, (command, _) in runs.items()})
+                     commands={name: command for name, (command, _) in runs.items()}, stopped=("s6_closed_die",))
     for name, (first, second) in checks.items():
         mc.write_check(name, "s2_hydrostatic", first[1], second[1])
         print(mc.check_note(name))
