@@ -331,7 +331,7 @@ def mdr_runs(cases, cache_dir=None, log=print):
             except MdrUnavailable as error:
                 return {}, {}, f"MDR rows skipped: {error}"
             except DivergenceError as error:
-                notes.append(f"{label} on {name} stopped: {error}")
+                notes.append(f"{label} on {name} stopped: {str(error).splitlines()[-1]}")  # LAMMPS's message
                 continue
             histories.setdefault(name, {})[label] = {
                 "relative_density": run.relative_density,
