@@ -427,8 +427,8 @@ def _clear_run(out):
     """Delete the files of the run in ``out`` (``overwrite=True``), nothing else."""
     for name in _RUN_FILES:
         (out / name).unlink(missing_ok=True)
-    for frame in [*(out / "frames").glob("frame_*.vtu"), *out.glob("stage*_contacts.npz")]:
-        frame.unlink()
+    for path in [*(out / "frames").glob("frame_*.vtu"), *out.glob("stage*_contacts.npz")]:
+        path.unlink()
 
 
 def _column_order(measured):

@@ -262,11 +262,13 @@ def force_rows(cases, contact_sets):
     rows = []
     for name, case in cases.items():
         n_fem = len(case.radii)
+        reached = [d for d in FORCE_DENSITIES if d <= case.history["relative_density"][-1] + 2e-3]  # a stopped run
+        fem_at = {d: force_summary(fem_contact_forces(case, d), n_fem) for d in reached}
         for label, per_stage in contact_sets.get(name, {}).items():
             for density, contacts in zip(FORCE_DENSITIES, per_stage):
-                if density > case.history["relative_density"][-1] + 2e-3:  # a run that stopped early
+                if density not in fem_at:
                     continue
-                fem = force_summary(fem_contact_forces(case, density), n_fem)
+                fem = fem_at[density]
                 dem = force_summary(contacts["force"], int(contacts["particles"]))
                 rows.append({"case": name, "law": label, "density": density, "fem_z": fem[0], "fem_mean": fem[1],
                              "fem_cv": fem[2], "z": dem[0], "mean": dem[1], "cv": dem[2]})
@@ -409,9 +411,11 @@ def quality_note(cases):
     parts = []
     for name, case in cases.items():
         h = case.history
+        element = {f"stress_{a}{a}": h[f"element_stress_{a}{a}"][-1:] for a in "xyz"}
+        mismatch = mean_stress(h)[-1] / mean_stress(element)[0] - 1.0
         parts.append(f"{name} (D = {h['relative_density'][-1]:.3f}): hourglass share {h['hourglass_to_internal'][-1]:.1%}, energy-balance error "
                      f"{h['energy_balance_error'][-1]:+.1%}, contact virial against element stress "
-                     f"{mean_stress(h) [-1] / ((h['element_stress_xx'] + h['element_stress_yy'] + h['element_stress_zz'])[-1] / 3) - 1:+.1%}, "
+                     f"{mismatch:+.1%}, "
                      f"largest penetration {h['max_penetration'].max() / np.mean(case.radii):.2%} R")
     return "FEM quality at the end of each run: " + "; ".join(parts) + "."
 
@@ -500,12 +504,12 @@ def main(argv=None):
     parser.add_argument("--no-mdr", action="store_true", help="without LAMMPS's MDR rows")
     parser.add_argument("--rate-check", action="store_true", help="also halve the DEM rate on the first case")
     args = parser.parse_args(argv)
-    if not load_cases():
-        print(f"no MPFEM cases in {DATA_DIR}", file=sys.stderr)
-        return 1
     figures = Path(args.work_dir) / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     result = compare(args.work_dir, figures, mdr=not args.no_mdr)
+    if not result.cases:
+        print(f"no MPFEM cases in {DATA_DIR}", file=sys.stderr)
+        return 1
     print(_table(result.stress_rows, ["case", "law", "median", "max", "dense_median", "dense_max", "rows"]))
     closed = [r for r in result.stress_rows if "ratio_max" in r]
     if closed:
