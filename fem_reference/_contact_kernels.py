@@ -7,21 +7,26 @@ and every surface face a master. A face is the bilinear patch
 
     x(ξ, η) = c + ξ e1 + η e2 + ξη e3,   (ξ, η) ∈ [−1, 1]²,
 
-with c, e1, e2, e3 from its four nodes (outward-ordered: e1 × e2 points out). The closest point
-(ξ*, η*) of the slave position y is found by Newton's method on r·x_ξ = r·x_η = 0 (r = y − x),
-and the gap is g = r·n with n = x_ξ × x_η / |x_ξ × x_η| at (ξ*, η*). A slave with −d < g < 0
-(d the search depth) and its projection inside the face penetrates it; per slave and per master
-particle image only the face with the smallest |g| acts; where t faces tie (a slave inside a
-convex surface, equally close to the faces around a vertex or an edge) each acts with weight
-w = 1/t. The penalty energy and forces of a hit are
+with c, e1, e2, e3 from its four nodes (outward-ordered: e1 × e2 points out). The nearest point
+x* = x(ξ*, η*) of the face to the slave position y is the closest point of the patch clipped to
+the square (:func:`nearest_point`): Newton's method on r·x_ξ = r·x_η = 0 (r = y − x) inside, the
+four straight edges otherwise. Its signed distance is g = ±|r|, negative where r·n < 0 for the
+face's unit outward normal n = x_ξ × x_η / |x_ξ × x_η| at (ξ*, η*); the contact normal is r/g (n
+itself inside the face). Per slave and per master particle image only the nearest face counts,
+or the t faces that tie with it (the slave equally close to the faces around a vertex or an
+edge: each then acts with weight w = 1/t); the slave penetrates that master if every such face
+has −d < g < 0 (d the search depth). So a slave behind a concave edge of the master, whose
+projection falls on neither face, still touches it at the edge, and the contact energy is
+continuous as the slave slides across edges. The penalty energy and forces of a hit are
 
     E_c = ½ w k_s g²,   F_s = −w k_s g n (on the slave),   −N_a(ξ*, η*) F_s (on master node a),
 
-the exact gradient of E_c at the closest point (g is stationary in ξ, η there). F_s and the
-master forces lie on one line, so the pair conserves linear and angular momentum.
+the exact gradient of E_c at the nearest point (|r|² is stationary in ξ, η there, or ξ*, η* sit
+on the fixed bounds of the square). F_s and the master forces lie on one line, so the pair
+conserves linear and angular momentum.
 
 Search: the face centroids, wrapped into the cell, are sorted into bins no smaller than the reach
-(largest face circumradius + d); a slave looks into its own and the 26 neighbouring bins (fewer
+(largest face circumradius + 2d); a slave looks into its own and the 26 neighbouring bins (fewer
 where the cell has fewer than three bins along an axis), and takes each face at the periodic image
 nearest to it. That is exact while every cell length exceeds twice the reach (checked by the
 caller).
@@ -38,11 +43,11 @@ import numpy as np
 
 from densecontact.numba_options import NUMBA_OPTIONS, PARALLEL_OPTIONS
 
-MAX_HITS = 8  # faces one slave node can penetrate at once (ties around a vertex included)
-_NEWTON_ITERATIONS = 12
+MAX_HITS = 12  # nearest faces one slave node keeps at once (ties around a vertex included)
+_NEWTON_ITERATIONS = 30
 _NEWTON_TOLERANCE = 1e-12  # on the change of (ξ, η)
+_DEFINITE = 1e-6  # det/(x_ξ² x_η²) below which a 2×2 Hessian counts as singular
 TIE_TOLERANCE = 1e-9  # relative difference of two gaps that counts as a tie (a shared edge or vertex)
-INSIDE_TOLERANCE = 1e-9  # how far beyond ±1 a projection may fall and still count as inside the face
 
 # Layout of the status array of :func:`find_contacts`.
 OVERFLOW, DEEP = 0, 1
@@ -108,14 +113,21 @@ def bin_faces(patches, lengths, counts):
 
 @numba.njit(**NUMBA_OPTIONS)
 def closest_point(patches, f, y0, y1, y2):
-    """Closest point of face f's bilinear patch to y by Newton's method: (ξ, η, g, n0, n1, n2),
-    g = (y − x(ξ, η))·n the signed gap along the unit outward normal n at (ξ, η). (ξ, η) are
-    not clipped; a singular patch gives g = nan."""
+    """Closest point of face f's bilinear patch to y: (ξ, η, g, n0, n1, n2), g = (y − x(ξ, η))·n
+    the signed gap along the unit outward normal n at (ξ, η).
+
+    Newton's method on the stationarity of ½|r|², r = y − x(ξ, η), from the centre (0, 0): its
+    Hessian [[x_ξ·x_ξ, x_ξ·x_η − r·e3], [·, x_η·x_η]] where that is positive definite, otherwise
+    the Gauss–Newton one (r·e3 dropped, positive definite for a regular patch), so every step
+    descends; (ξ, η) are kept in [−2, 2]² (far outside the face is outside it). Without
+    convergence in :data:`_NEWTON_ITERATIONS` steps, or on a singular patch, g = nan: no interior
+    point, and :func:`nearest_point` takes the nearest edge (docs/fem.md §7.3)."""
     c0, c1, c2 = patches[f, 0], patches[f, 1], patches[f, 2]
     a0, a1, a2 = patches[f, 3], patches[f, 4], patches[f, 5]
     b0, b1, b2 = patches[f, 6], patches[f, 7], patches[f, 8]
     t0, t1, t2 = patches[f, 9], patches[f, 10], patches[f, 11]
     xi = eta = 0.0
+    converged = False
     for _ in range(_NEWTON_ITERATIONS):
         u0, u1, u2 = a0 + eta * t0, a1 + eta * t1, a2 + eta * t2  # x_ξ
         v0, v1, v2 = b0 + xi * t0, b1 + xi * t1, b2 + xi * t2  # x_η
@@ -126,16 +138,23 @@ def closest_point(patches, f, y0, y1, y2):
         g1 = r0 * v0 + r1 * v1 + r2 * v2
         j00 = u0 * u0 + u1 * u1 + u2 * u2
         j11 = v0 * v0 + v1 * v1 + v2 * v2
-        j01 = u0 * v0 + u1 * v1 + u2 * v2 - (r0 * t0 + r1 * t1 + r2 * t2)
+        metric = u0 * v0 + u1 * v1 + u2 * v2
+        j01 = metric - (r0 * t0 + r1 * t1 + r2 * t2)
         det = j00 * j11 - j01 * j01
-        if not det > 0.0:
-            break
+        if not det > _DEFINITE * j00 * j11:  # indefinite: the Gauss–Newton Hessian
+            j01 = metric
+            det = j00 * j11 - j01 * j01
+            if not det > _DEFINITE * j00 * j11:
+                break
         dxi = (j11 * g0 - j01 * g1) / det
         deta = (j00 * g1 - j01 * g0) / det
-        xi += dxi
-        eta += deta
+        xi = min(max(xi + dxi, -2.0), 2.0)
+        eta = min(max(eta + deta, -2.0), 2.0)
         if not abs(dxi) + abs(deta) > _NEWTON_TOLERANCE:
+            converged = True
             break
+    if not converged:
+        return xi, eta, math.nan, 0.0, 0.0, 0.0
     u0, u1, u2 = a0 + eta * t0, a1 + eta * t1, a2 + eta * t2
     v0, v1, v2 = b0 + xi * t0, b1 + xi * t1, b2 + xi * t2
     n0, n1, n2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
@@ -147,6 +166,58 @@ def closest_point(patches, f, y0, y1, y2):
     r1 = y1 - (c1 + xi * a1 + eta * b1 + xi * eta * t1)
     r2 = y2 - (c2 + xi * a2 + eta * b2 + xi * eta * t2)
     return xi, eta, r0 * n0 + r1 * n1 + r2 * n2, n0, n1, n2
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _edge_point(p0, p1, p2, d0, d1, d2, y0, y1, y2):
+    """Parameter s ∈ [−1, 1] of the point P + s D of an edge nearest to y, and its squared distance."""
+    length = d0 * d0 + d1 * d1 + d2 * d2
+    s = ((y0 - p0) * d0 + (y1 - p1) * d1 + (y2 - p2) * d2) / length if length > 0.0 else 0.0
+    s = min(max(s, -1.0), 1.0)
+    r0, r1, r2 = y0 - p0 - s * d0, y1 - p1 - s * d1, y2 - p2 - s * d2
+    return s, r0 * r0 + r1 * r1 + r2 * r2
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def nearest_point(patches, f, y0, y1, y2):
+    """Nearest point of face f, the patch clipped to (ξ, η) ∈ [−1, 1]², to y: (ξ*, η*, g, m0, m1,
+    m2) with g = ±|r| (r = y − x(ξ*, η*)), negative where r·n < 0 for the face's unit outward
+    normal n at (ξ*, η*), and m = r/g the contact normal (n where the nearest point is inside the
+    face). The interior point is :func:`closest_point`'s; the edges x(s, ∓1) = c ∓ e2 + s(e1 ∓ e3)
+    and x(∓1, s) = c ∓ e1 + s(e2 ∓ e3) are straight, so their nearest points are closed-form.
+    g = nan on a singular patch or a slave on the face (g = 0: no contact either way)."""
+    xi, eta, gap, n0, n1, n2 = closest_point(patches, f, y0, y1, y2)
+    inside = abs(xi) <= 1.0 and abs(eta) <= 1.0 and gap == gap
+    best = gap * gap if inside else math.inf
+    c0, c1, c2 = patches[f, 0], patches[f, 1], patches[f, 2]
+    a0, a1, a2 = patches[f, 3], patches[f, 4], patches[f, 5]
+    b0, b1, b2 = patches[f, 6], patches[f, 7], patches[f, 8]
+    t0, t1, t2 = patches[f, 9], patches[f, 10], patches[f, 11]
+    edge_xi = edge_eta = 0.0
+    on_edge = False
+    for side in (-1.0, 1.0):
+        s, squared = _edge_point(c0 + side * b0, c1 + side * b1, c2 + side * b2,
+                                 a0 + side * t0, a1 + side * t1, a2 + side * t2, y0, y1, y2)
+        if squared < best:
+            best, edge_xi, edge_eta, on_edge = squared, s, side, True
+        s, squared = _edge_point(c0 + side * a0, c1 + side * a1, c2 + side * a2,
+                                 b0 + side * t0, b1 + side * t1, b2 + side * t2, y0, y1, y2)
+        if squared < best:
+            best, edge_xi, edge_eta, on_edge = squared, side, s, True
+    if not on_edge:
+        return xi, eta, gap, n0, n1, n2
+    xi, eta = edge_xi, edge_eta
+    r0 = y0 - (c0 + xi * a0 + eta * b0 + xi * eta * t0)
+    r1 = y1 - (c1 + xi * a1 + eta * b1 + xi * eta * t1)
+    r2 = y2 - (c2 + xi * a2 + eta * b2 + xi * eta * t2)
+    u0, u1, u2 = a0 + eta * t0, a1 + eta * t1, a2 + eta * t2
+    v0, v1, v2 = b0 + xi * t0, b1 + xi * t1, b2 + xi * t2
+    side = r0 * (u1 * v2 - u2 * v1) + r1 * (u2 * v0 - u0 * v2) + r2 * (u0 * v1 - u1 * v0)
+    distance = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    if not (distance > 0.0 and side == side):
+        return xi, eta, math.nan, 0.0, 0.0, 0.0
+    gap = -distance if side < 0.0 else distance
+    return xi, eta, gap, r0 / gap, r1 / gap, r2 / gap
 
 
 @numba.njit(**NUMBA_OPTIONS)
@@ -173,8 +244,8 @@ def _drop_hit(s, h, hit_face, hit_image, hit_coordinates, hit_gap, hit_normal):
 @numba.njit(**NUMBA_OPTIONS)
 def _store_hit(s, face, q, i0, i1, i2, xi, eta, gap, n0, n1, n2, face_particle,
                hit_face, hit_image, hit_coordinates, hit_gap, hit_normal):
-    """Keep the hit in slave s's list if master particle q at image i has none yet, or only
-    farther ones (which it replaces), or ones with the same |g| to :data:`TIE_TOLERANCE` (faces
+    """Keep ``face`` in slave s's list if master particle q at image i has none yet, or only
+    farther ones (which it replaces), or ones as near to :data:`TIE_TOLERANCE` in |g| (faces
     around a vertex or an edge that the slave is equally close to: all are kept and share the
     contact, :func:`_tie_weights`). Returns False when the list is full."""
     h = 0
@@ -195,6 +266,34 @@ def _store_hit(s, face, q, i0, i1, i2, xi, eta, gap, n0, n1, n2, face_particle,
     hit_gap[s, h] = gap
     hit_normal[s, h, 0], hit_normal[s, h, 1], hit_normal[s, h, 2] = n0, n1, n2
     return True
+
+
+@numba.njit(**NUMBA_OPTIONS)
+def _keep_penetrations(s, depth, face_particle, hit_face, hit_image, hit_coordinates, hit_gap, hit_normal):
+    """Keep, of slave s's nearest faces, the master particle images it penetrates: all their
+    faces with g < 0, the nearest with |g| < d. Returns how many it is behind by d or more."""
+    deep = 0
+    h = 0
+    while h < MAX_HITS and hit_face[s, h] >= 0:
+        q = face_particle[hit_face[s, h]]
+        i0, i1, i2 = hit_image[s, h, 0], hit_image[s, h, 1], hit_image[s, h, 2]
+        behind, nearest = True, math.inf
+        for k in range(MAX_HITS):
+            if hit_face[s, k] >= 0 and _same_key(s, k, q, i0, i1, i2, face_particle, hit_face, hit_image):
+                behind = behind and hit_gap[s, k] < 0.0
+                nearest = min(nearest, abs(hit_gap[s, k]))
+        if behind and nearest < depth:
+            h += 1
+            continue
+        if behind:
+            deep += 1
+        k = h
+        while k < MAX_HITS and hit_face[s, k] >= 0:  # drop the key's faces (h is its first)
+            if _same_key(s, k, q, i0, i1, i2, face_particle, hit_face, hit_image):
+                _drop_hit(s, k, hit_face, hit_image, hit_coordinates, hit_gap, hit_normal)
+            else:
+                k += 1
+    return deep
 
 
 @numba.njit(**NUMBA_OPTIONS)
@@ -231,10 +330,10 @@ def find_contacts(
 ):
     """Every slave's penetrations (module docstring) into the ``hit_*`` arrays (n_slaves,
     :data:`MAX_HITS`, …; ``hit_face`` −1 where unused; ``hit_weight`` the tie weights w).
-    ``patches``, ``radii`` must hold the
-    current :func:`face_geometry`; ``counts`` are the bins per axis. ``status[OVERFLOW]`` counts
-    slaves with more hits than fit, ``status[DEEP]`` slaves behind a face by between d and 2d
-    (a penetration the search misses: the time step or the penalty is too small)."""
+    ``patches``, ``radii`` must hold the current :func:`face_geometry`; ``counts`` are the bins per
+    axis, each at least the reach (largest circumradius + 2d) wide. ``status[OVERFLOW]`` counts
+    slaves with more nearest faces than fit, ``status[DEEP]`` slaves behind a master by between d
+    and 2d (a penetration the contact misses: the time step or the penalty is too small)."""
     starts, members = bin_faces(patches, lengths, counts)
     overflow = deep = 0
     for s in numba.prange(slaves.shape[0]):
@@ -265,21 +364,17 @@ def find_contacts(
                             continue
                         z0, z1, z2 = y0 - i0 * lengths[0], y1 - i1 * lengths[1], y2 - i2 * lengths[2]
                         r0, r1, r2 = z0 - patches[f, 0], z1 - patches[f, 1], z2 - patches[f, 2]
-                        reach = radii[f] + depth
+                        reach = radii[f] + 2.0 * depth
                         if r0 * r0 + r1 * r1 + r2 * r2 > reach * reach:
                             continue
-                        xi, eta, gap, n0, n1, n2 = closest_point(patches, f, z0, z1, z2)
-                        if not (abs(xi) <= 1.0 + INSIDE_TOLERANCE and abs(eta) <= 1.0 + INSIDE_TOLERANCE):
-                            continue
-                        if gap <= -depth:
-                            if gap > -2.0 * depth:
-                                deep += 1
-                            continue
-                        if not gap < 0.0:
+                        xi, eta, gap, n0, n1, n2 = nearest_point(patches, f, z0, z1, z2)
+                        if not abs(gap) < 2.0 * depth:
                             continue
                         if not _store_hit(s, f, q, i0, i1, i2, xi, eta, gap, n0, n1, n2, face_particle,
                                           hit_face, hit_image, hit_coordinates, hit_gap, hit_normal):
                             overflow += 1
+        deep += _keep_penetrations(s, depth, face_particle, hit_face, hit_image, hit_coordinates, hit_gap,
+                                   hit_normal)
         _tie_weights(s, face_particle, hit_face, hit_image, hit_weight)
     status[OVERFLOW] = overflow
     status[DEEP] = deep

@@ -324,7 +324,7 @@ class PackingSimulation(ExplicitIntegration):
         """Hits at ``displacement`` and cell ``lengths``."""
         p = self.packing
         largest = contacts.face_geometry(p.mesh.points, displacement, p.faces, self._patches, self._radii)
-        reach = largest + self.depth
+        reach = largest + 2.0 * self.depth
         if np.any(lengths <= 2.0 * reach):
             raise DivergenceError(f"cell lengths {lengths.tolist()} must exceed twice the contact reach "
                                   f"{reach:.4g} m (minimum image)", self.step, self.time)
@@ -335,8 +335,9 @@ class PackingSimulation(ExplicitIntegration):
             self.hit_coordinates, self.hit_gap, self.hit_normal, self.hit_weight, self._status,
         )
         if self._status[contacts.OVERFLOW]:
-            raise DivergenceError(f"{self._status[contacts.OVERFLOW]} surface nodes penetrate more than "
-                                  f"{contacts.MAX_HITS} particles at once", self.step, self.time)
+            raise DivergenceError(f"{self._status[contacts.OVERFLOW]} surface nodes are near more than "
+                                  f"{contacts.MAX_HITS} faces at once (nearest faces of every particle within "
+                                  f"twice the search depth)", self.step, self.time)
         if self._status[contacts.DEEP]:
             raise DivergenceError(f"{self._status[contacts.DEEP]} surface nodes penetrated beyond the search "
                                   f"depth {self.depth:.3g} m (raise the penalty)", self.step, self.time)

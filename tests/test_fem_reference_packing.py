@@ -65,9 +65,37 @@ def _patch(corners):
     return ((x0 + x1 + x2 + x3) / 4, (-x0 + x1 + x2 - x3) / 4, (-x0 - x1 + x2 + x3) / 4, (x0 - x1 + x2 - x3) / 4)
 
 
+def _twin_nearest(c, e1, e2, e3, z):
+    """Nearest point of the clipped bilinear face to z, independently of the kernel: the interior
+    stationary point by scipy's root finder (hybr), each edge by a bounded scalar minimiser.
+    Returns (gap, xi, eta, normal) with gap = ±|r| by the side of the face's normal, normal = r/gap."""
+    def point(t):
+        return c + t[0] * e1 + t[1] * e2 + t[0] * t[1] * e3
+
+    def stationarity(t):  # ∂/∂(ξ, η) of ½|x(ξ, η) − z|²
+        r = point(t) - z
+        return [r @ (e1 + t[1] * e3), r @ (e2 + t[0] * e3)]
+    candidates = []
+    xi, eta = scipy.optimize.root(stationarity, [0.0, 0.0], method="hybr", tol=1e-14).x
+    if max(abs(xi), abs(eta)) <= 1.0:
+        candidates.append((np.linalg.norm(point([xi, eta]) - z), xi, eta))
+    for edge in ((None, -1.0), (None, 1.0), (-1.0, None), (1.0, None)):
+        def along(t, edge=edge):
+            return np.linalg.norm(point([t if edge[0] is None else edge[0], t if edge[1] is None else edge[1]]) - z)
+        t = scipy.optimize.minimize_scalar(along, bounds=(-1.0, 1.0), method="bounded", options={"xatol": 1e-13}).x
+        xi, eta = (t if edge[0] is None else edge[0]), (t if edge[1] is None else edge[1])
+        candidates.append((along(t), xi, eta))
+    distance, xi, eta = min(candidates)
+    r = z - point([xi, eta])
+    normal = np.cross(e1 + eta * e3, e2 + xi * e3)
+    gap = -distance if r @ normal < 0 else distance
+    return gap, xi, eta, r / gap
+
+
 def twin_contacts(x, faces, face_particle, slaves, slave_particle, stiffness, surface_row, lengths, depth):
-    """Numpy twin of find_contacts + contact_forces: every face tried (no bins), the closest point by
-    scipy's root finder on its stationarity conditions (hybr).
+    """Numpy twin of find_contacts + contact_forces: every face tried (no bins), the nearest point
+    of each by :func:`_twin_nearest`, per slave and master particle image the nearest faces (ties
+    share), a hit where all of them are behind and the nearest by less than the depth.
     Returns ({(slave, face, image): (gap, xi, eta, normal, weight)}, rows, energy)."""
     c, e1, e2, e3 = _patch(x[faces])
     radii = np.linalg.norm(x[faces] - c[:, None], axis=2).max(axis=1)
@@ -76,28 +104,18 @@ def twin_contacts(x, faces, face_particle, slaves, slave_particle, stiffness, su
         y = x[node]
         images = np.rint((y - c) / lengths).astype(int)
         z = y - images * lengths
-        near = np.linalg.norm(z - c, axis=1) <= radii + depth
+        near = np.linalg.norm(z - c, axis=1) <= radii + 2 * depth
         near &= ~((face_particle == slave_particle[s]) & np.all(images == 0, axis=1))
         for f in np.flatnonzero(near):
-            def residual(t, f=f, z=z[f]):
-                return c[f] + t[0] * e1[f] + t[1] * e2[f] + t[0] * t[1] * e3[f] - z
-
-            def stationarity(t, f=f):  # ∂/∂(ξ, η) of ½|x(ξ, η) − z|²
-                r = residual(t)
-                return [r @ (e1[f] + t[1] * e3[f]), r @ (e2[f] + t[0] * e3[f])]
-            xi, eta = scipy.optimize.root(stationarity, [0.0, 0.0], method="hybr", tol=1e-14).x
-            if max(abs(xi), abs(eta)) > 1 + kernels.INSIDE_TOLERANCE:
-                continue
-            normal = np.cross(e1[f] + eta * e3[f], e2[f] + xi * e3[f])
-            normal /= np.linalg.norm(normal)
-            gap = -residual([xi, eta]) @ normal
-            if -depth < gap < 0:
-                key = (s, face_particle[f], tuple(images[f]))
-                candidates.setdefault(key, []).append((abs(gap), f, gap, xi, eta, normal))
+            gap, xi, eta, normal = _twin_nearest(c[f], e1[f], e2[f], e3[f], z[f])
+            key = (s, face_particle[f], tuple(images[f]))
+            candidates.setdefault(key, []).append((abs(gap), f, gap, xi, eta, normal))
     hits, rows, energy = {}, np.zeros((len(slaves), 3)), 0.0
     for (s, _, image), found in candidates.items():
         closest = min(item[0] for item in found)
         ties = [item for item in found if item[0] <= closest * (1 + kernels.TIE_TOLERANCE)]
+        if closest >= depth or any(item[2] >= 0 for item in ties):
+            continue
         for _, f, gap, xi, eta, normal in ties:
             weight = 1.0 / len(ties)
             hits[(s, f, image)] = (gap, xi, eta, normal, weight)
@@ -127,7 +145,7 @@ def overlapping_state(seed=0):
 def kernel_contacts(sim, displacement, lengths):
     p = sim.packing
     patches, radii = np.empty((len(p.faces), 12)), np.empty(len(p.faces))
-    reach = kernels.face_geometry(p.mesh.points, displacement, p.faces, patches, radii) + sim.depth
+    reach = kernels.face_geometry(p.mesh.points, displacement, p.faces, patches, radii) + 2 * sim.depth
     counts = np.maximum(1, (lengths // reach).astype(np.int64))
     status = np.zeros(2, dtype=np.int64)
     kernels.find_contacts(p.mesh.points, displacement, p.faces, p.face_particle, p.slaves, p.slave_particle,
@@ -166,6 +184,88 @@ def test_contact_kernel_equals_its_numpy_twin_across_the_periodic_cell():
     np.testing.assert_allclose(rows, twin_rows, rtol=0, atol=1e-9 * np.abs(twin_rows).max())
     assert energy == pytest.approx(twin_energy, rel=1e-9)
     np.testing.assert_allclose(rows.sum(axis=0), 0.0, atol=1e-12 * np.abs(rows).max())  # action = reaction
+
+
+def _patch_row(corners):
+    return np.concatenate(_patch(np.asarray(corners, dtype=float)))[None]
+
+
+def _grid_closest(patch, y, span=1.0, count=201):
+    """Nearest point of the bilinear patch over [−span, span]²: the best of a grid, polished by a
+    bounded minimiser (L-BFGS-B); (ξ, η, distance)."""
+    c, e1, e2, e3 = patch[0, :3], patch[0, 3:6], patch[0, 6:9], patch[0, 9:]
+
+    def squared(t):
+        r = c + t[0] * e1 + t[1] * e2 + t[0] * t[1] * e3 - y
+        jacobian = np.array([r @ (e1 + t[1] * e3), r @ (e2 + t[0] * e3)])
+        return 0.5 * r @ r, jacobian
+    g = np.linspace(-span, span, count)
+    xi, eta = np.meshgrid(g, g, indexing="ij")
+    x = c + xi[..., None] * e1 + eta[..., None] * e2 + (xi * eta)[..., None] * e3
+    i = np.unravel_index(np.linalg.norm(x - y, axis=-1).argmin(), xi.shape)
+    best = scipy.optimize.minimize(squared, [xi[i], eta[i]], jac=True, method="L-BFGS-B",
+                                   bounds=[(-span, span)] * 2, options={"ftol": 1e-15, "gtol": 1e-12})
+    return best.x[0], best.x[1], math.sqrt(2.0 * best.fun)
+
+
+def test_a_slave_whose_nearest_point_is_an_edge_gets_no_contact_from_a_twisted_face():
+    # a deformed surface face and a slave two circumradii from its centroid (seed 6's closed die at
+    # D = 0.924): at the centre the distance's Hessian is indefinite; a Newton solve that stopped
+    # there reported the slave 3.9e-5 m (2.3 search depths) behind the face, which stopped the run
+    corners = np.array([[0.33975, 0.67899, 1.72995], [0.32340, 0.70562, 1.72210],
+                        [0.32064, 0.68322, 1.77490], [0.34572, 0.65993, 1.79235]]) * 1e-3
+    y = np.array([0.32421, 0.66332, 1.66256]) * 1e-3
+    patch = _patch_row(corners)
+    xi, eta, gap = kernels.closest_point(patch, 0, *y)[:3]
+    grid_xi, grid_eta, distance = _grid_closest(patch, y)
+    assert abs(grid_eta) == pytest.approx(1.0)  # the nearest point of the face is on its edge
+    assert math.isnan(gap) or max(abs(xi), abs(eta)) > 1.0
+
+
+def test_a_slave_behind_a_concave_edge_touches_it_at_the_edge():
+    # two faces meeting in a valley z = 0.3|x| (the material below: the edge is concave); a slave
+    # just below the valley floor projects onto neither face, and its nearest point is the edge
+    valley = [[[-1, -1, 0.3], [0, -1, 0], [0, 1, 0], [-1, 1, 0.3]], [[0, -1, 0], [1, -1, 0.3], [1, 1, 0.3], [0, 1, 0]]]
+    patches = np.concatenate([_patch_row(face) for face in valley])
+    depth = 0.01
+    xi_a = kernels.closest_point(patches, 0, 0.0, 0.2, -depth)[0]
+    xi_b = kernels.closest_point(patches, 1, 0.0, 0.2, -depth)[0]
+    assert xi_a > 1.0 and xi_b < -1.0  # the projections fall on neither face
+    offsets = np.linspace(-0.02, 0.02, 81)
+    gaps = []
+    for dx in offsets:
+        xi, eta, gap, n0, n1, n2 = min((kernels.nearest_point(patches, f, dx, 0.2, -depth) for f in (0, 1)),
+                                       key=lambda hit: abs(hit[2]))
+        gaps.append(gap)
+        if abs(dx) < 0.29 * depth:  # the dead zone |dx| < 0.3 depth: the nearest point is the edge point (0, 0.2, 0)
+            assert abs(xi) == 1.0 and eta == pytest.approx(0.2)
+            assert gap == pytest.approx(-math.hypot(dx, depth), rel=1e-12)
+            np.testing.assert_allclose([n0, n1, n2], np.array([-dx, 0.0, depth]) / math.hypot(dx, depth), atol=1e-12)
+    gaps = np.array(gaps)
+    assert np.all(gaps < 0.0)  # behind the valley all the way across
+    assert np.all(np.abs(np.diff(np.abs(gaps))) <= np.diff(offsets) * (1 + 1e-9))  # a distance: 1-Lipschitz
+
+
+def test_closest_point_finds_the_nearest_point_of_distorted_patches():
+    rng = np.random.default_rng(3)
+    square = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]])
+    found = 0
+    for i in range(400):  # slaves near the face and, every other one, up to two face sizes away
+        corners = square + rng.uniform(-0.5, 0.5, (4, 3))
+        patch = _patch_row(corners)
+        y = rng.uniform(-1.0, 1.0, 3) * ([1.4, 1.4, 0.6] if i % 2 else [2.5, 2.5, 1.0])
+        xi, eta, gap, n0, n1, n2 = kernels.closest_point(patch, 0, *y)
+        grid_xi, grid_eta, distance = _grid_closest(patch, y, span=2.0)
+        inside = max(abs(xi), abs(eta)) <= 1.0
+        if max(abs(grid_xi), abs(grid_eta)) < 0.9 and distance < 0.3:  # a clear interior minimum
+            assert inside and abs(gap) == pytest.approx(distance, abs=1e-8)
+            found += 1
+        if inside and not math.isnan(gap):  # every projection the kernel reports is a nearest point
+            c, e1, e2, e3 = patch[0, :3], patch[0, 3:6], patch[0, 6:9], patch[0, 9:]
+            r = y - (c + xi * e1 + eta * e2 + xi * eta * e3)
+            np.testing.assert_allclose(r, gap * np.array([n0, n1, n2]), atol=1e-9)
+            assert abs(gap) <= _grid_closest(patch, y)[2] + 1e-8
+    assert found > 30
 
 
 def test_contact_force_is_the_gradient_of_the_contact_energy():

@@ -2,6 +2,8 @@
 
 import csv
 
+import math
+
 import numpy as np
 import pytest
 
@@ -20,10 +22,9 @@ def test_every_case_of_the_dataset_is_a_finished_run_to_full_compaction(cases):
         index = {row["case"]: row for row in csv.DictReader(handle)}
     for name, case in cases.items():
         h = case.history
-        if index[name]["status"] == "finished":
-            assert h["relative_density"][-1] == pytest.approx(0.95, abs=2e-3), name
-        else:  # seed 6's closed die stopped (a node passed the contact search depth, docs/validation.md §10)
-            assert index[name]["status"].startswith("failed") and h["relative_density"][-1] > 0.92, name
+        assert index[name]["status"] == "finished", name
+        assert h["relative_density"][-1] == pytest.approx(0.95, abs=2e-3), name
+        assert abs(h["energy_balance_error"][-1]) < 0.01, name  # PACKING_LIMITS (docs/fem.md §7.6)
         assert case.path == name.split("_", 1)[1]
         assert "python -m fem_reference packing" in index[name]["command"]
         # the cell stress two ways: the contacts' virial and the elements' mean stress
@@ -78,3 +79,31 @@ def test_fem_contact_forces_are_the_pair_force_magnitudes_of_the_nearest_row(cas
 def test_a_check_file_name_outside_the_list_is_refused(tmp_path):
     with pytest.raises(ValueError, match="name"):
         mc.write_check("mesh.csv", "s2_hydrostatic", tmp_path, tmp_path, data_dir=tmp_path)
+
+
+def test_mesh_order_recovers_the_order_and_the_limit_of_an_h_squared_error():
+    levels = np.array(mc.MESH_LEVELS, dtype=float)
+    stresses = 1e8 + 3e8 * levels**-2.0
+    order, limit = mc.mesh_order(*stresses)
+    assert order == pytest.approx(2.0, rel=1e-9) and limit == pytest.approx(1e8, rel=1e-9)
+    assert all(math.isnan(v) for v in mc.mesh_order(1.0, 2.0, 1.5))  # not monotone
+
+
+def test_anisotropy_splits_k_into_fabric_and_force():
+    normals = np.eye(3)  # one contact along each axis, the axial one twice as loaded
+    fabric, force, ratio = mc.anisotropy(normals, [2.0, 1.0, 1.0])
+    assert (fabric, force, ratio) == (1.0, 0.5, 2.0)
+    branch = mc.contact_normals(np.array([[0.1, 0.5, 0.5], [0.9, 0.5, 0.5]]), np.ones(3), [0], [1])
+    np.testing.assert_allclose(branch, [[-1.0, 0.0, 0.0]])  # the minimum image, across x
+
+
+def test_limit_note_measures_each_law_against_the_richardson_limit(tmp_path):
+    stress = {n: 1e8 + 3e8 * n**-2.0 for n in mc.MESH_LEVELS}  # an h² error, limit 1e8 Pa
+    header = "case,first,second,density,first_stress_pa,second_stress_pa,relative_difference\n"
+    for name, (first, second) in {"convergence.csv": (4, 6), "convergence_fine.csv": (6, 8)}.items():
+        rows = "".join(f"s2_hydrostatic,a,b,{d},{stress[first]},{stress[second]},0\n" for d in (0.8, 0.9))
+        (tmp_path / name).write_text(header + rows)
+    history = {"relative_density": np.array([0.7, 1.0]), **{f"stress_{a}{a}": np.full(2, 1.1e8) for a in "xyz"}}  # compression > 0
+    note = mc.limit_note({"s2_hydrostatic": {"some law": history}}, tmp_path)
+    assert "some law +10.0% … +10.0%" in note
+    assert mc.limit_note({}, tmp_path) == ""

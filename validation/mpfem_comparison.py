@@ -31,6 +31,7 @@ variation, FEM against DEM.
 import argparse
 import csv
 import json
+import math
 import shutil
 import sys
 import time
@@ -110,17 +111,16 @@ def load_cases(data_dir=DATA_DIR):
     return {name: case for name, case in cases.items() if case is not None}
 
 
-def write_dataset(run_dirs, data_dir=DATA_DIR, commands=None, stopped=()):
+def write_dataset(run_dirs, data_dir=DATA_DIR, commands=None):
     """Copy the files of FEM run directories (dict case → directory) into the dataset and write
     ``index.csv`` (case, mesh level, steps, final D, status, wall time, warnings, command). Every
-    run must have finished, but those of the cases in ``stopped``, which stopped early with an
-    error (their history up to that point is kept, their status says why)."""
+    run must have finished."""
     data_dir = Path(data_dir)
     rows = []
     for name, directory in run_dirs.items():
         directory = Path(directory)
         outcome = json.loads((directory / "outcome.json").read_text())
-        if outcome["status"] != "finished" and name not in stopped:
+        if outcome["status"] != "finished":
             raise ValueError(f"{directory} is not a finished run (status {outcome['status']!r})")
         target = data_dir / name
         target.mkdir(parents=True, exist_ok=True)
@@ -204,7 +204,17 @@ def dem_run(case, label, law, directory, rate=DEM_RATE):
     particles = {"particles": case.radii.size * int(np.prod(TILES))}
     contacts = [dict(io.load_npz(directory / f"stage{k}_contacts.npz"), **particles)
                 for k in range(1, len(FORCE_DENSITIES) + 1)]
+    final = io.load_npz(directory / "final_packing.npz")  # where the last stage ends
+    contacts[-1]["normals"] = contact_normals(final["positions"], final["lengths"], contacts[-1]["first"],
+                                              contacts[-1]["second"])
     return io.read_history(directory), contacts, json.loads(timing.read_text())["wall_time"]
+
+
+def contact_normals(positions, lengths, first, second):
+    """Unit branch vectors from ``first`` to ``second`` (minimum image in the periodic cell)."""
+    branch = positions[second] - positions[first]
+    branch -= np.rint(branch / lengths) * lengths
+    return branch / np.linalg.norm(branch, axis=1)[:, None]
 
 
 def _interpolated(d_ref, d, values):
@@ -272,6 +282,44 @@ def force_rows(cases, contact_sets):
                 dem = force_summary(contacts["force"], int(contacts["particles"]))
                 rows.append({"case": name, "law": label, "density": density, "fem_z": fem[0], "fem_mean": fem[1],
                              "fem_cv": fem[2], "z": dem[0], "mean": dem[1], "cv": dem[2]})
+    return rows
+
+
+def anisotropy(normals, forces):
+    """Fabric and force parts of a closed die's K (axis x) from contact normals n and force
+    magnitudes |F| [N]: (K_fabric, K_force, axial over lateral mean force). K_fabric =
+    Σ n_l² / Σ n_x² with n_l² = (n_y² + n_z²)/2 counts every contact alike; K_force weights both
+    sums by |F| (the contact stress's K where branch lengths are equal); the force ratio compares
+    the mean |F| of the axial contacts (|n_x| > cos 45°) with that of the others."""
+    normals, forces = np.asarray(normals, dtype=float), np.asarray(forces, dtype=float)
+    keep = forces > 0.0
+    normals, forces = normals[keep], forces[keep]
+    axial, lateral = normals[:, 0] ** 2, 0.5 * (normals[:, 1] ** 2 + normals[:, 2] ** 2)
+    along = np.abs(normals[:, 0]) > math.cos(math.pi / 4)
+    return (float(lateral.sum() / axial.sum()), float((forces * lateral).sum() / (forces * axial).sum()),
+            float(forces[along].mean() / forces[~along].mean()))
+
+
+def anisotropy_rows(cases, contact_sets):
+    """Per closed-die case, the FEM and every law with contact normals (the dem_mini twins) at the
+    last force density the FEM reached: :func:`anisotropy`'s three numbers."""
+    rows = []
+    for name, case in cases.items():
+        if case.path != "closed_die":
+            continue
+        density = max(d for d in FORCE_DENSITIES if d <= case.history["relative_density"][-1] + 2e-3)
+        row = int(np.argmin(np.abs(case.history["relative_density"] - density)))
+        offsets = case.contacts["offsets"]
+        force = case.contacts["pair_force"][offsets[row]:offsets[row + 1]]
+        magnitude = np.linalg.norm(force, axis=1)
+        normals = force / np.where(magnitude > 0.0, magnitude, 1.0)[:, None]
+        rows.append({"case": name, "law": "FEM", "density": density,
+                     **dict(zip(("fabric", "force", "ratio"), anisotropy(normals, magnitude)))})
+        for label, per_stage in contact_sets.get(name, {}).items():
+            last = per_stage[FORCE_DENSITIES.index(density)]
+            if "normals" in last:
+                rows.append({"case": name, "law": label, "density": density,
+                             **dict(zip(("fabric", "force", "ratio"), anisotropy(last["normals"], last["force"])))})
     return rows
 
 
@@ -351,6 +399,7 @@ class MpfemResult:
     cases: dict
     stress_rows: list
     force_rows: list
+    anisotropy_rows: list
     figures: list
     verdict: str
     notes: str
@@ -369,8 +418,11 @@ def verdict(rows):
     return "Best law per case (median / max of the mean-stress error): " + "; ".join(parts) + "."
 
 
-CHECKS = {"convergence.csv": "Mesh check", "rate.csv": "Rate check"}
+CHECKS = {"convergence.csv": "Mesh check", "convergence_fine.csv": "Finer mesh check", "rate.csv": "Rate check"}
 """The dataset's checks: two runs of one case that differ in mesh level or in loading time."""
+MESH_LEVELS = (4, 6, 8)
+"""Mesh levels n of the three-level estimate (:func:`mesh_order`): convergence.csv holds n = 4
+against 6, convergence_fine.csv n = 6 against 8."""
 
 
 def check_note(name, data_dir=DATA_DIR):
@@ -378,12 +430,80 @@ def check_note(name, data_dir=DATA_DIR):
     path = Path(data_dir) / name
     if not path.exists():
         return f"{CHECKS[name]}: none in the dataset."
-    with open(path) as handle:
-        rows = list(csv.DictReader(handle))
+    rows = _csv_rows(path)
     head = rows[0]
     parts = ", ".join(f"{float(r['relative_difference']):+.1%} at D = {float(r['density']):.2f}" for r in rows)
     return (f"{CHECKS[name]} ({head['case']}): {head['first']} against {head['second']}, mean stress "
             f"{parts}.")
+
+
+def mesh_order(coarse, middle, fine, levels=MESH_LEVELS):
+    """Observed order p and Richardson limit of a quantity on three mesh levels n (h ∝ 1/n):
+    p solves (s₁ − s₂)/(s₂ − s₃) = (n₁^−p − n₂^−p)/(n₂^−p − n₃^−p), and s∞ = s₃ + (s₃ − s₂)/((n₃/n₂)^p − 1).
+    (nan, nan) where the three are not monotone or p falls outside (0.25, 8)."""
+    from scipy.optimize import brentq
+
+    n1, n2, n3 = levels
+    differences = (coarse - middle, middle - fine)
+    if not differences[0] * differences[1] > 0.0:
+        return math.nan, math.nan
+    ratio = differences[0] / differences[1]
+
+    def residual(p):
+        return (n1**-p - n2**-p) / (n2**-p - n3**-p) - ratio
+    if residual(0.25) * residual(8.0) > 0.0:
+        return math.nan, math.nan
+    order = brentq(residual, 0.25, 8.0, xtol=1e-12)
+    return order, fine + (fine - middle) / ((n3 / n2) ** order - 1.0)
+
+
+def mesh_order_note(data_dir=DATA_DIR):
+    """The three-level estimate from convergence.csv and convergence_fine.csv as a sentence."""
+    paths = [Path(data_dir) / name for name in ("convergence.csv", "convergence_fine.csv")]
+    if not all(p.exists() for p in paths):
+        return ""
+    coarse, fine = (_csv_rows(p) for p in paths)
+    _, middle_level, fine_level = MESH_LEVELS
+    parts = []
+    for a, b in zip(coarse, fine):
+        order, limit = mesh_order(float(a["first_stress_pa"]), float(b["first_stress_pa"]), float(b["second_stress_pa"]))
+        if math.isnan(order):
+            parts.append(f"not monotone at D = {float(a['density']):.2f}")
+            continue
+        parts.append(f"p = {order:.1f}, n = {middle_level} {float(b['first_stress_pa']) / limit - 1.0:+.1%} and n = {fine_level} "
+                     f"{float(b['second_stress_pa']) / limit - 1.0:+.1%} from the limit at D = {float(a['density']):.2f}")
+    return (f"Three mesh levels (n = {', '.join(map(str, MESH_LEVELS))}; observed order p, Richardson limit): "
+            f"{'; '.join(parts)}.")
+
+
+def limit_note(histories, data_dir=DATA_DIR):
+    """Every law's mean stress on seed 2's hydrostatic case against the three-level Richardson
+    limit of its FEM (:func:`mesh_order`) at the check densities, as a sentence: how much of each
+    law's error against the n = 6 run is the FEM's own mesh error."""
+    paths = [Path(data_dir) / name for name in ("convergence.csv", "convergence_fine.csv")]
+    runs = histories.get("s2_hydrostatic", {})
+    if not (runs and all(p.exists() for p in paths)):
+        return ""
+    coarse, fine = (_csv_rows(p) for p in paths)
+    limits = {float(a["density"]): mesh_order(float(a["first_stress_pa"]), float(b["first_stress_pa"]),
+                                              float(b["second_stress_pa"]))[1] for a, b in zip(coarse, fine)}
+    densities = np.array([d for d, limit in limits.items() if np.isfinite(limit)])
+    if densities.size == 0:
+        return ""
+    limit = np.array([limits[d] for d in densities])
+    parts = []
+    for label, history in runs.items():
+        order = np.argsort(history["relative_density"])
+        law = np.interp(densities, history["relative_density"][order], mean_stress(history)[order])  # compression > 0
+        errors = law / limit - 1.0
+        parts.append(f"{label} {errors.min():+.1%} … {errors.max():+.1%}")
+    return (f"Against the Richardson limit of s2_hydrostatic at D = {', '.join(f'{d:g}' for d in densities)} "
+            f"(instead of its n = {MESH_LEVELS[1]} run), the mean-stress errors range: {'; '.join(parts)}.")
+
+
+def _csv_rows(path):
+    with open(path) as handle:
+        return list(csv.DictReader(handle))
 
 
 def _run_label(parameters):
@@ -414,7 +534,7 @@ def quality_note(cases):
         element = {f"stress_{a}{a}": h[f"element_stress_{a}{a}"][-1:] for a in "xyz"}
         mismatch = mean_stress(h)[-1] / mean_stress(element)[0] - 1.0
         parts.append(f"{name} (D = {h['relative_density'][-1]:.3f}): hourglass share {h['hourglass_to_internal'][-1]:.1%}, energy-balance error "
-                     f"{h['energy_balance_error'][-1]:+.1%}, contact virial against element stress "
+                     f"{h['energy_balance_error'][-1]:+.2%}, contact virial against element stress "
                      f"{mismatch:+.1%}, "
                      f"largest penetration {h['max_penetration'].max() / np.mean(case.radii):.2%} R")
     return "FEM quality at the end of each run: " + "; ".join(parts) + "."
@@ -445,7 +565,7 @@ def compare(work_dir, figures_dir, data_dir=DATA_DIR, rerun=False, mdr=True, log
         data_dir = rerun_dataset(work_dir, data_dir, log)
     cases = load_cases(data_dir)
     if not cases:
-        return MpfemResult({}, [], [], [], "", "")
+        return MpfemResult({}, [], [], [], [], "", "")
     histories, contacts, _ = run_laws(cases, work_dir, log)
     mdr_note = ""
     if mdr:
@@ -454,9 +574,10 @@ def compare(work_dir, figures_dir, data_dir=DATA_DIR, rerun=False, mdr=True, log
             histories[name].update(mdr_histories[name])
             contacts[name].update(mdr_contacts[name])
     rows = stress_rows(cases, histories)
-    notes = " ".join([*(check_note(name, data_dir) for name in CHECKS), quality_note(cases), mdr_note])
-    return MpfemResult(cases, rows, force_rows(cases, contacts), plot(cases, histories, figures_dir), verdict(rows),
-                       notes)
+    notes = " ".join([*(check_note(name, data_dir) for name in CHECKS), mesh_order_note(data_dir),
+                      limit_note(histories, data_dir), quality_note(cases), mdr_note])
+    return MpfemResult(cases, rows, force_rows(cases, contacts), anisotropy_rows(cases, contacts),
+                       plot(cases, histories, figures_dir), verdict(rows), notes)
 
 
 def plot(cases, runs, out_dir):

@@ -626,6 +626,9 @@ def mpfem_section(context, report_dir):
                     [[r["case"], r["law"], f"{r['density']:.2f}", f"{r['fem_z']:.2f}", f"{r['z']:.2f}",
                       f"{r['fem_mean']:.3g}", f"{r['mean']:.3g}", f"{r['fem_cv']:.2f}", f"{r['cv']:.2f}"]
                      for r in result.force_rows])
+    anisotropy = _table(["case", "D", "", "K fabric", "K force-weighted", "axial/lateral mean force"],
+                        [[r["case"], f"{r['density']:.2f}", r["law"], f"{r['fabric']:.3f}", f"{r['force']:.3f}",
+                          f"{r['ratio']:.2f}"] for r in result.anisotropy_rows])
     figures = "\n\n".join(_figure(context, path, f"MPFEM {path.stem[6:].replace('_', ' ')}: mean stress (and "
                                                   "lateral/axial ratio) against D, the FEM (thick) and the laws",
                                     report_dir) for path in result.figures)
@@ -648,6 +651,13 @@ per particle Z, mean normal force and its coefficient of variation (FEM: every c
 image at the history row nearest D).
 
 {forces}
+
+Where the closed die's anisotropy lives: K split into the contact fabric (every contact alike,
+n_l² = (n_y² + n_z²)/2 over n_x²) and the force-weighted one, and the mean force of the axial
+contacts (|n_x| > cos 45°) over that of the others (FEM: normals along the pair force; the
+dem_mini twins: branch vectors; MDR's runs give no normals).
+
+{anisotropy}
 
 {figures}
 

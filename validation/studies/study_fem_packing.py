@@ -208,29 +208,30 @@ def mpfem_command(seed, path, n=6, periods=50):
 
 def mpfem_table():
     """The dataset's runs (two seeds × two paths at n = 6, 50 T₁; seed 2 hydrostatic also at n = 4
-    over 50 and 100 T₁ for the mesh and rate checks); writes the dataset once all have finished.
-    Seed 6's closed die stopped at D = 0.929 (a surface node passed the contact search depth,
-    ``DivergenceError``); at penalty α = 2 and 4 it stopped earlier (D = 0.919, 0.909), so the
-    dataset keeps the α = 1 run as a stopped case."""
+    and 8 over 50 T₁ for the mesh checks and at n = 4 over 100 T₁ for the rate check); writes the
+    dataset once all have finished."""
     from validation import mpfem_comparison as mc
 
     runs = {f"s{seed}_{path}": mpfem_command(seed, path) for seed in (2, 6) for path in ("hydrostatic", "closed_die")}
     checks = {"convergence.csv": (mpfem_command(2, "hydrostatic", n=4), runs["s2_hydrostatic"]),
+              "convergence_fine.csv": (runs["s2_hydrostatic"], mpfem_command(2, "hydrostatic", n=8)),
               "rate.csv": (mpfem_command(2, "hydrostatic", n=4, periods=100), mpfem_command(2, "hydrostatic", n=4))}
+    commands = dict.fromkeys(command for command, _ in [*runs.values(), *(r for pair in checks.values() for r in pair)])
     print("\nMPFEM dataset runs:")
-    for command, _ in [*runs.values(), *(c[0] for c in checks.values())]:
+    for command in commands:
         print(f"  {command}")
-    finished = [out for _, out in [*runs.values(), *(c[0] for c in checks.values())]
-                if (out / "outcome.json").exists()]  # finished, or (s6 closed die) stopped
-    if len(finished) < len(runs) + len(checks):
-        print(f"{len(finished)} of {len(runs) + len(checks)} runs finished: the dataset is not written")
+    outs = {out for _, out in [*runs.values(), *(r for pair in checks.values() for r in pair)]}
+    finished = [out for out in outs if (out / "outcome.json").exists()]
+    if len(finished) < len(outs):
+        print(f"{len(finished)} of {len(outs)} runs finished: the dataset is not written")
         return
     mc.DATA_DIR.mkdir(parents=True, exist_ok=True)
     mc.write_dataset({name: out for name, (_, out) in runs.items()},
-                     commands={name: command for name, (command, _) in runs.items()}, stopped=("s6_closed_die",))
+                     commands={name: command for name, (command, _) in runs.items()})
     for name, (first, second) in checks.items():
         mc.write_check(name, "s2_hydrostatic", first[1], second[1])
         print(mc.check_note(name))
+    print(mc.mesh_order_note())
     print(f"written: {mc.DATA_DIR}")
 
 
