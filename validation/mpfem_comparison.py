@@ -340,16 +340,16 @@ def run_laws(cases, work_dir, log=print):
     return histories, contact_sets, times
 
 
-def rate_check(case, work_dir, label=PARTICLE_STATE, factor=0.5):
-    """Largest relative change of the DEM mean stress over :data:`STRESS_WINDOW` when the rate is
-    multiplied by ``factor``: the DEM twin's distance from quasi-static."""
+def rate_check(case, work_dir, label=PARTICLE_STATE, factor=0.5, window=STRESS_WINDOW):
+    """Largest relative change |p/p_slow − 1| of the DEM mean stress over ``window`` when the rate
+    is multiplied by ``factor``: the DEM twin's distance from quasi-static."""
     law = dem_laws(case)[label]
     base, _, _ = dem_run(case, label, law, Path(work_dir) / case.name / _slug(label))
     slow, _, _ = dem_run(case, label, law, Path(work_dir) / case.name / f"{_slug(label)}_rate{factor:g}",
                          rate=DEM_RATE * factor)
     d, p, _, _ = dem_stresses(base)
     d_slow, p_slow, _, _ = dem_stresses(slow)
-    grid = np.linspace(*STRESS_WINDOW, 26)
+    grid = np.linspace(*window, 26)
     return float(np.max(np.abs(_interpolated(grid, d, p) / _interpolated(grid, d_slow, p_slow) - 1.0)))
 
 
@@ -640,8 +640,10 @@ def main(argv=None):
     print(result.notes)
     if args.rate_check:
         first = next(iter(result.cases.values()))
+        changes = [rate_check(first, args.work_dir, window=window) for window in (STRESS_WINDOW, DENSE_WINDOW)]
         print(f"rate check ({first.name}, {PARTICLE_STATE}, DEM rate halved): largest change of the mean stress "
-              f"{rate_check(first, args.work_dir):.2%}")
+              f"{changes[0]:.2%} over D = {STRESS_WINDOW[0]}–{STRESS_WINDOW[1]}, {changes[1]:.2%} over "
+              f"D = {DENSE_WINDOW[0]}–{DENSE_WINDOW[1]}")
     return 0
 
 
