@@ -241,12 +241,16 @@ def stress_errors(case, history, window=STRESS_WINDOW):
     return errors
 
 
-def fem_contact_forces(case, density):
-    """Normal-force magnitudes [N] of the FEM's contact pairs at the row nearest ``density``."""
+def fem_pair_forces(case, density):
+    """Force vectors [N] of the FEM's contact pairs (on the first particle) at the row nearest ``density``."""
     row = int(np.argmin(np.abs(case.history["relative_density"] - density)))
     offsets = case.contacts["offsets"]
-    force = case.contacts["pair_force"][offsets[row]:offsets[row + 1]]
-    return np.linalg.norm(force, axis=1)
+    return case.contacts["pair_force"][offsets[row]:offsets[row + 1]]
+
+
+def fem_contact_forces(case, density):
+    """Normal-force magnitudes [N] of the FEM's contact pairs at the row nearest ``density``."""
+    return np.linalg.norm(fem_pair_forces(case, density), axis=1)
 
 
 def force_summary(forces, particles):
@@ -308,9 +312,7 @@ def anisotropy_rows(cases, contact_sets):
         if case.path != "closed_die":
             continue
         density = max(d for d in FORCE_DENSITIES if d <= case.history["relative_density"][-1] + 2e-3)
-        row = int(np.argmin(np.abs(case.history["relative_density"] - density)))
-        offsets = case.contacts["offsets"]
-        force = case.contacts["pair_force"][offsets[row]:offsets[row + 1]]
+        force = fem_pair_forces(case, density)
         magnitude = np.linalg.norm(force, axis=1)
         normals = force / np.where(magnitude > 0.0, magnitude, 1.0)[:, None]
         rows.append({"case": name, "law": "FEM", "density": density,
@@ -340,17 +342,21 @@ def run_laws(cases, work_dir, log=print):
     return histories, contact_sets, times
 
 
-def rate_check(case, work_dir, label=PARTICLE_STATE, factor=0.5, window=STRESS_WINDOW):
-    """Largest relative change |p/p_slow − 1| of the DEM mean stress over ``window`` when the rate
-    is multiplied by ``factor``: the DEM twin's distance from quasi-static."""
+def rate_check(case, work_dir, label=PARTICLE_STATE, factor=0.5, windows=(STRESS_WINDOW, DENSE_WINDOW)):
+    """Largest relative change |p/p_slow − 1| of the DEM mean stress over each of ``windows`` when
+    the rate is multiplied by ``factor``: the DEM twin's distance from quasi-static (a list, one
+    value per window)."""
     law = dem_laws(case)[label]
     base, _, _ = dem_run(case, label, law, Path(work_dir) / case.name / _slug(label))
     slow, _, _ = dem_run(case, label, law, Path(work_dir) / case.name / f"{_slug(label)}_rate{factor:g}",
                          rate=DEM_RATE * factor)
     d, p, _, _ = dem_stresses(base)
     d_slow, p_slow, _, _ = dem_stresses(slow)
-    grid = np.linspace(*window, 26)
-    return float(np.max(np.abs(_interpolated(grid, d, p) / _interpolated(grid, d_slow, p_slow) - 1.0)))
+    changes = []
+    for window in windows:
+        grid = np.linspace(*window, 26)
+        changes.append(float(np.max(np.abs(_interpolated(grid, d, p) / _interpolated(grid, d_slow, p_slow) - 1.0))))
+    return changes
 
 
 MDR_PSI_B = (0.5, 0.2)
@@ -457,45 +463,51 @@ def mesh_order(coarse, middle, fine, levels=MESH_LEVELS):
     return order, fine + (fine - middle) / ((n3 / n2) ** order - 1.0)
 
 
-def mesh_order_note(data_dir=DATA_DIR):
-    """The three-level estimate from convergence.csv and convergence_fine.csv as a sentence."""
+def mesh_levels(data_dir=DATA_DIR):
+    """Seed 2's hydrostatic mean stress on the three :data:`MESH_LEVELS` at the check densities,
+    from convergence.csv and convergence_fine.csv, with :func:`mesh_order`'s estimate: a list of
+    (D, coarse, middle, fine, order, limit), empty without both files."""
     paths = [Path(data_dir) / name for name in ("convergence.csv", "convergence_fine.csv")]
     if not all(p.exists() for p in paths):
-        return ""
+        return []
     coarse, fine = (_csv_rows(p) for p in paths)
+    levels = []
+    for a, b in zip(coarse, fine):
+        stresses = float(a["first_stress_pa"]), float(b["first_stress_pa"]), float(b["second_stress_pa"])
+        levels.append((float(a["density"]), *stresses, *mesh_order(*stresses)))
+    return levels
+
+
+def mesh_order_note(data_dir=DATA_DIR):
+    """The three-level estimate of :func:`mesh_levels` as a sentence."""
+    levels = mesh_levels(data_dir)
+    if not levels:
+        return ""
     _, middle_level, fine_level = MESH_LEVELS
     parts = []
-    for a, b in zip(coarse, fine):
-        order, limit = mesh_order(float(a["first_stress_pa"]), float(b["first_stress_pa"]), float(b["second_stress_pa"]))
+    for density, _, middle, fine, order, limit in levels:
         if math.isnan(order):
-            parts.append(f"not monotone at D = {float(a['density']):.2f}")
+            parts.append(f"not monotone at D = {density:.2f}")
             continue
-        parts.append(f"p = {order:.1f}, n = {middle_level} {float(b['first_stress_pa']) / limit - 1.0:+.1%} and n = {fine_level} "
-                     f"{float(b['second_stress_pa']) / limit - 1.0:+.1%} from the limit at D = {float(a['density']):.2f}")
+        parts.append(f"p = {order:.1f}, n = {middle_level} {middle / limit - 1.0:+.1%} and n = {fine_level} "
+                     f"{fine / limit - 1.0:+.1%} from the limit at D = {density:.2f}")
     return (f"Three mesh levels (n = {', '.join(map(str, MESH_LEVELS))}; observed order p, Richardson limit): "
             f"{'; '.join(parts)}.")
 
 
 def limit_note(histories, data_dir=DATA_DIR):
     """Every law's mean stress on seed 2's hydrostatic case against the three-level Richardson
-    limit of its FEM (:func:`mesh_order`) at the check densities, as a sentence: how much of each
+    limit of its FEM (:func:`mesh_levels`) at the check densities, as a sentence: how much of each
     law's error against the n = 6 run is the FEM's own mesh error."""
-    paths = [Path(data_dir) / name for name in ("convergence.csv", "convergence_fine.csv")]
     runs = histories.get("s2_hydrostatic", {})
-    if not (runs and all(p.exists() for p in paths)):
+    finite = [(density, limit) for density, *_, limit in mesh_levels(data_dir) if np.isfinite(limit)]
+    if not (runs and finite):
         return ""
-    coarse, fine = (_csv_rows(p) for p in paths)
-    limits = {float(a["density"]): mesh_order(float(a["first_stress_pa"]), float(b["first_stress_pa"]),
-                                              float(b["second_stress_pa"]))[1] for a, b in zip(coarse, fine)}
-    densities = np.array([d for d, limit in limits.items() if np.isfinite(limit)])
-    if densities.size == 0:
-        return ""
-    limit = np.array([limits[d] for d in densities])
+    densities, limit = (np.array(column) for column in zip(*finite))
     parts = []
     for label, history in runs.items():
-        order = np.argsort(history["relative_density"])
-        law = np.interp(densities, history["relative_density"][order], mean_stress(history)[order])  # compression > 0
-        errors = law / limit - 1.0
+        d, p, _, _ = dem_stresses(history)
+        errors = _interpolated(densities, d, p) / limit - 1.0
         parts.append(f"{label} {errors.min():+.1%} … {errors.max():+.1%}")
     return (f"Against the Richardson limit of s2_hydrostatic at D = {', '.join(f'{d:g}' for d in densities)} "
             f"(instead of its n = {MESH_LEVELS[1]} run), the mean-stress errors range: {'; '.join(parts)}.")
@@ -640,7 +652,7 @@ def main(argv=None):
     print(result.notes)
     if args.rate_check:
         first = next(iter(result.cases.values()))
-        changes = [rate_check(first, args.work_dir, window=window) for window in (STRESS_WINDOW, DENSE_WINDOW)]
+        changes = rate_check(first, args.work_dir)
         print(f"rate check ({first.name}, {PARTICLE_STATE}, DEM rate halved): largest change of the mean stress "
               f"{changes[0]:.2%} over D = {STRESS_WINDOW[0]}–{STRESS_WINDOW[1]}, {changes[1]:.2%} over "
               f"D = {DENSE_WINDOW[0]}–{DENSE_WINDOW[1]}")

@@ -216,11 +216,11 @@ def mpfem_table():
     checks = {"convergence.csv": (mpfem_command(2, "hydrostatic", n=4), runs["s2_hydrostatic"]),
               "convergence_fine.csv": (runs["s2_hydrostatic"], mpfem_command(2, "hydrostatic", n=8)),
               "rate.csv": (mpfem_command(2, "hydrostatic", n=4, periods=100), mpfem_command(2, "hydrostatic", n=4))}
-    commands = dict.fromkeys(command for command, _ in [*runs.values(), *(r for pair in checks.values() for r in pair)])
+    every = dict([*runs.values(), *(run for pair in checks.values() for run in pair)])  # command → directory
     print("\nMPFEM dataset runs:")
-    for command in commands:
+    for command in every:
         print(f"  {command}")
-    outs = {out for _, out in [*runs.values(), *(r for pair in checks.values() for r in pair)]}
+    outs = set(every.values())
     finished = [out for out in outs if (out / "outcome.json").exists()]
     if len(finished) < len(outs):
         print(f"{len(finished)} of {len(outs)} runs finished: the dataset is not written")
